@@ -478,6 +478,7 @@ class Imported:
     table: np.ndarray  # (6, 6) stability-axis derivatives written (mu beta alpha pbar qbar rbar)
     listing: Listing
     cross_check: list[tuple[str, float, float]] = field(default_factory=list)  # (key, .sb value, .st value)
+    avl_agreement: float | None = None  # geometry route: max relative difference to AVL's own eigenvalues
 
 
 def _require(listing: Listing, keys, problems: list[Problem]) -> dict[str, float]:
@@ -613,13 +614,16 @@ def _bank_from_rates(values: dict[str, float], span: float, chord: float) -> flo
 def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float | None = None,
                     density: float | None = None, gravity: float | None = None, bank: float | None = None,
                     aileron: str | None = None, elevator: str | None = None, rudder: str | None = None,
-                    sources_note: str = "") -> Imported:
+                    sources_note: str = "", sources: str | None = None, derivation: str | None = None,
+                    trim: str | None = None) -> Imported:
     """One or two listings (a ``.st``, a ``.sb``, or both of the same run) and a mass file -> an sdt document.
 
     airspeed in m/s or ft/s, density kg/m^3 or slug/ft^3, gravity m/s^2 or ft/s^2
     (the units of the file written: english when the mass file's units are
     ft, slug, s; otherwise si); bank in degrees.  The ``.sb`` is exact and
-    wins when both are given; the ``.st`` then cross-checks it.
+    wins when both are given; the ``.st`` then cross-checks it.  ``sources``,
+    ``derivation`` and ``trim`` replace the header's account of where the
+    numbers came from (for :mod:`sdtcli.avl_geometry`, which makes the listing).
     """
     problems: list[Problem] = []
     warnings: list[str] = []
@@ -651,6 +655,9 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
                                   "0: sdt's equilibrium is a coordinated turn without sideslip "
                                   "(trim AVL with beta = 0)")])
     alpha = math.radians(alpha_deg)
+    if abs(alpha_deg) > 15:
+        warnings.append(f"{main.source}: alpha = {alpha_deg:.4g} deg: AVL's vortex lattice is linear and never "
+                        "stalls, so its derivatives at this angle describe no real wing")
     CL, CD = head["CLtot"], head["CDtot"]
     if not CL > 0:
         raise InputError([Problem(main.source, "CLtot", CL, "a lift coefficient > 0 (the weight is carried by lift)")])
@@ -730,7 +737,8 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
         K = np.diag([head["Bref"], head["Cref"], head["Bref"]])
         controls_stab = np.vstack([L3 @ controls_body[:3], np.linalg.inv(K) @ L3 @ K @ controls_body[3:]])
         control_names = sb.controls
-        derivation = f"{sb.source}: AVL's body-axis derivatives rotated by alpha into stability axes (exact)"
+        derivation = derivation or (f"{sb.source}: AVL's body-axis derivatives rotated by alpha into stability axes "
+                                    "(exact)")
         if st is not None and st.has_header:
             st_tab, _, _st_controls = st_table(st, st.get("CDvis") or 0.0)
             cross = _cross_check(st, table, st_tab)
@@ -827,6 +835,20 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
         if abs(value) > 1e-12 * float(np.trace(J)):
             mass_doc[key] = value
 
+    principal = np.linalg.eigvalsh(J)
+    if principal[0] > 0 and principal[2] > principal[0] + principal[1]:
+        # AVL takes any tensor; an sdt file refuses one no rigid body has unless it says so
+        mass_doc["allow_nonphysical_inertia"] = True
+        warnings.append(f"{mass.source}: the principal moments of inertia "
+                        f"({', '.join(f'{x:.6g}' for x in principal)}) violate the triangle inequality (no rigid "
+                        "body has them); kept as AVL uses them, with mass.allow_nonphysical_inertia = true")
+    residual_moments = {k: main.get(k) or 0.0 for k in ("Cl'tot", "Cmtot", "Cn'tot")}
+    unbalanced = {k: v for k, v in residual_moments.items() if abs(v) > 1e-6}
+    if unbalanced and not moved:
+        warnings.append(f"{main.source}: the trim leaves " + ", ".join(f"{k} = {v:.3g}" for k, v in unbalanced.items())
+                        + " (no control trims it); sdt linearizes about this state and takes the moments as "
+                          "balanced, as AVL's mode analysis does")
+
     derivatives: dict[str, float] = {}
     for i, row in enumerate(ROWS):
         for j, var in enumerate(_VARIABLES6):
@@ -850,13 +872,14 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
         return f"{x.source} ({'stability' if x.kind == 'st' else 'body'}-axis, {x.version})"
 
     lines = [f"Imported from AVL by sdt import avl{sources_note}.",
-             "Sources: " + "; ".join(src(x) for x in listings) + f"; mass {mass.source} "
+             "Sources: " + (sources or "; ".join(src(x) for x in listings)) + f"; mass {mass.source} "
              f"(Lunit = {mass.lunit:g} m, units {'/'.join(mass.unit_names)}, {mass.items} items).",
              f"AVL run case: {main.run_case or '(not named)'}; configuration: {main.configuration or '(none)'}; "
              f"alpha = {alpha_deg:.9g} deg, CL = {CL:.9g}, CD = {CD:.9g}, Mach = {main.get('Mach') or 0:g}.",
+             *([f"{trim}."] if trim else []),
              "Model written: rigid body (no apparent mass of the air), quasi-steady (no hat derivatives), "
              f"{'a level turn at bank ' + format(bank_deg, '.6g') + ' deg' if turn else 'straight and level flight'}"
-             " at the listing's CL (V = sqrt(2 m g / (rho S CL cos(bank))))"
+             " at the trim's CL (V = sqrt(2 m g / (rho S CL cos(bank))))"
              + ("" if airspeed is None else f" but at --airspeed {airspeed:g}") + ".",
              "Attitude: the trim's own, climb = 0 with the body alpha above the velocity. AVL's mode analysis "
              "(default elevation 0, apparent mass on) is a different linearization: see docs/avl.md.",

@@ -1,0 +1,257 @@
+"""sdt import avl GEOMETRY.avl: AVL run through optvl, against AVL's own eigenvalues in the same session.
+
+The public example geometries of ../shared/data/avl/inputs (and the 737 with
+the public mass file in listings/), wings level and in a 30-degree turn.
+AVL's mode analysis is run with its apparent mass off and its attitude set
+to the trim's body Euler angles, the model an sdt file holds
+(spec/avl-import.md); sdt's eigenvalues of the imported file must equal
+AVL's to 1e-9 relative (the issue's bound; measured 1e-15 to 1e-13, the
+round-off of two eigen-solvers on the same 8x8 system).
+"""
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sdtcli import avl_geometry
+from sdtcli.aircraft_file import parse_aircraft
+from sdtcli.avl import parse_mass
+from sdtcli.avl_geometry import (
+    MODELS,
+    dynamic_eigenvalues,
+    import_geometry,
+    missing_files,
+    relative_difference,
+    run_avl,
+)
+from sdtcli.cli import app
+from sdtcli.errors import InputError
+
+from conftest import SHARED
+
+pytest.importorskip("optvl")
+
+INPUTS = SHARED / "data" / "avl" / "inputs"
+LISTINGS = SHARED / "data" / "avl" / "listings"
+# (folder, geometry, mass file, CL, Mach): the 737 at the trim of the AVLWrapper listings (b737.run)
+GEOMETRIES = {
+    "vanilla": (INPUTS / "plane", "plane.avl", "plane.mass", 0.5, None),
+    "supra": (INPUTS / "supra", "supra.avl", "supra.mass", 0.5, None),
+    "bubble-dancer": (INPUTS / "bd", "bd.avl", "bd.mass", 0.5, None),
+    "optvl-uav": (INPUTS / "aircraft", "aircraft.avl", "aircraft.mass", 0.5, None),
+    "b737": (LISTINGS, "b737.avl", "b737.mass", 0.544438, 0.7),
+}
+
+
+def _session(name, bank, models=MODELS):
+    folder, geometry, mass_file, cl, mach = GEOMETRIES[name]
+    mass = parse_mass((folder / mass_file).read_text(), mass_file)
+    run = run_avl(str(folder / geometry), str(folder / mass_file), mass, cl=cl, bank=bank, mach=mach,
+                  models=models)
+    return run, mass
+
+
+@pytest.fixture(scope="module")
+def sessions():
+    cache = {}
+
+    def get(name, bank):
+        if (name, bank) not in cache:
+            cache[name, bank] = _session(name, bank)
+        return cache[name, bank]
+
+    return get
+
+
+@pytest.mark.parametrize("bank", [0.0, 30.0])
+@pytest.mark.parametrize("name", list(GEOMETRIES))
+def test_modes_equal_avls_own_in_the_same_session(sessions, name, bank):
+    run, mass = sessions(name, bank)
+    result = import_geometry(run, mass)
+    assert result.document["condition"]["bank"] == pytest.approx(bank, abs=1e-12)
+    ours = dynamic_eigenvalues(result.document)
+    theirs = run.eigenvalues["rigid_trim_attitude"]
+    assert len(theirs) == 8
+    assert relative_difference(ours, theirs) < 1e-9
+    assert result.avl_agreement is not None and result.avl_agreement < 1e-9
+    assert "Checked: sdt's eigenvalues of this file equal AVL's own" in result.header
+    # AVL as normally run is a different model (elevation 0, apparent mass): reported in
+    # docs/validation.md by tools/avl_agreement.py, not asserted beyond being a real difference
+    assert relative_difference(ours, run.eigenvalues["as_normally_run"]) > 1e-6
+
+
+@pytest.mark.parametrize("name", ["vanilla", "b737"])
+def test_trim_is_c1_level_flight(sessions, name):
+    """CL as asked, V = sqrt(2 W / (rho S CL)), the moments trimmed, the turn's rates those of sdt's equilibrium."""
+    from sdtcli.aircraft_file import flight_condition
+    from sdtcli.trim import equilibrium
+
+    cl = GEOMETRIES[name][3]
+    for bank in (0.0, 30.0):
+        run, mass = sessions(name, bank)
+        v = run.listing.values
+        assert v["CLtot"] == pytest.approx(cl, rel=1e-9)
+        assert abs(v["Cmtot"]) < 1e-6 and abs(v["Cl'tot"]) < 1e-6 and abs(v["Cn'tot"]) < 1e-6
+        doc = import_geometry(run, mass).document
+        cond = doc["condition"]
+        V = math.sqrt(2 * doc["mass"]["mass"] * cond["gravity"]
+                      / (cond["density"] * doc["reference"]["area"] * cl * math.cos(math.radians(bank))))
+        assert cond["airspeed"] == pytest.approx(V, rel=1e-12)
+        assert run.parameters["velocity"] == pytest.approx(V, rel=1e-6)  # AVL's own V, its units = m here
+        aircraft = parse_aircraft(doc, "x")
+        eq = equilibrium(aircraft, flight_condition(aircraft))
+        b, c = doc["reference"]["span"], doc["reference"]["chord"]
+        # AVL's rates (stability axes) against sdt's equilibrium rates: the same turn
+        q_avl = v["qc/2V"] * 2 * V / c
+        r_avl = v["r'b/2V"] * 2 * V / b
+        np.testing.assert_allclose([q_avl, r_avl], np.ravel(eq.rates)[1:], rtol=1e-9, atol=1e-12)
+        if bank:
+            phi, theta, _psi = run.attitude_deg
+            assert phi == pytest.approx(math.degrees(math.atan(math.tan(math.radians(bank))
+                                                               / math.cos(math.radians(v["Alpha"])))), rel=1e-9)
+            assert math.sin(math.radians(theta)) == pytest.approx(
+                math.sin(math.radians(v["Alpha"])) * math.cos(math.radians(bank)), rel=1e-9)
+
+
+def test_untrimmed_roll_moment_is_said(sessions):
+    """Bubble Dancer has no aileron: in a turn AVL leaves Cl' unbalanced, and the import says so."""
+    run, mass = sessions("bubble-dancer", 30.0)
+    assert run.map == {"aileron": None, "elevator": "elevator", "rudder": "rudder"}
+    result = import_geometry(run, mass)
+    assert any("Cl'tot" in w and "no control trims it" in w for w in result.warnings)
+
+
+def test_nonphysical_inertia_is_kept_and_said(sessions):
+    """The OptVL UAV's public mass file has Izz > Ixx + Iyy; AVL takes it, so does the import, saying so."""
+    run, mass = sessions("optvl-uav", 0.0)
+    result = import_geometry(run, mass)
+    assert result.document["mass"]["allow_nonphysical_inertia"] is True
+    assert any("triangle inequality" in w for w in result.warnings)
+
+
+def test_sb_listing_and_geometry_route_give_the_same_file(sessions):
+    """AVL 3.52's own .sb of the 737 (listings/avl352, 16 digits) and the geometry route: the same derivatives."""
+    from sdtcli.avl import import_listings, parse_listing
+
+    run, mass = sessions("b737", 0.0)
+    geo = import_geometry(run, mass).document
+    sb = import_listings([parse_listing((LISTINGS / "avl352" / "b737.sb").read_text(), "b737.sb")], mass).document
+    for key, value in sb["derivatives"].items():
+        assert geo["derivatives"].get(key, 0.0) == pytest.approx(value, rel=1e-6, abs=1e-9), key
+    for key, value in sb["control"].items():
+        assert geo["control"].get(key, 0.0) == pytest.approx(value, rel=1e-6, abs=1e-9), key
+    assert geo["condition"]["airspeed"] == pytest.approx(sb["condition"]["airspeed"], rel=1e-9)
+
+
+# ---------------------------------------------------------------- the command
+
+def _cli(args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "sdtcli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_cli_geometry_to_modes_in_a_pipe():
+    folder = LISTINGS
+    imp = subprocess.Popen([sys.executable, "-m", "sdtcli", "import", "avl", "b737.avl", "--mass", "b737.mass",
+                            "--cl", "0.544438", "--mach", "0.7", "--bank", "30"], cwd=folder,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    modes = subprocess.run([sys.executable, "-m", "sdtcli", "modes", "-", "--format", "json"], stdin=imp.stdout,
+                           capture_output=True, text=True)
+    imp.stdout.close()
+    assert imp.wait() == 0, imp.stderr.read()
+    assert modes.returncode == 0, modes.stderr
+    import json
+
+    data = json.loads(modes.stdout)
+    names = {m["name"] for m in data["modes"]}
+    assert {"short-period", "phugoid", "dutch-roll", "roll", "spiral"} <= names
+    assert data["condition"]["bank_deg"] == pytest.approx(30.0)
+
+
+def test_cli_writes_nothing_on_failure(tmp_path):
+    folder = INPUTS / "plane"
+    out = tmp_path / "plane.toml"
+    out.write_text("keep me\n")
+    # 0.01 m/s needs a lift coefficient no alpha gives: AVL cannot trim
+    r = _cli(["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass"),
+              "--airspeed", "0.01", "-o", str(out)])
+    assert r.returncode == 2
+    assert "plane.avl: trim" in r.stderr and "AVL ended at alpha" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert out.read_text() == "keep me\n"
+    assert r.stdout == ""
+
+
+def test_cli_option_errors_one_message_each():
+    folder = INPUTS / "plane"
+    base = ["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass")]
+    runner = CliRunner()
+    r = runner.invoke(app, base)
+    assert r.exit_code == 2 and "expected the trim condition: --cl CL or --airspeed V" in r.output
+    r = runner.invoke(app, [*base, "--cl", "0.5", "--airspeed", "20"])
+    assert r.exit_code == 2 and "--cl/--airspeed" in r.output
+    r = runner.invoke(app, [*base, "--cl", "-1", "--mach", "1.2", "--bank", "95"])
+    assert r.exit_code == 2
+    assert "--cl -1.0: expected a number > 0" in r.output
+    assert "--mach 1.2" in r.output and "--bank 95.0" in r.output
+    r = runner.invoke(app, [*base, "--cl", "0.5", "--elevator", "flop"])
+    assert r.exit_code == 2 and "--elevator: flop: expected one of the geometry's controls: aileron, elevator, " \
+                                "rudder" in r.output
+    r = runner.invoke(app, ["import", "avl", str(LISTINGS / "b737.sb"), "--mass", str(LISTINGS / "b737.mass"),
+                            "--cl", "0.5"])
+    assert r.exit_code == 2 and "--cl 0.5: expected only with a GEOMETRY.avl" in r.output
+
+
+def test_missing_optvl_is_one_message(monkeypatch):
+    monkeypatch.setattr(avl_geometry, "optvl_available", lambda: False)
+    folder = INPUTS / "plane"
+    r = CliRunner().invoke(app, ["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass"),
+                                 "--cl", "0.5"])
+    assert r.exit_code == 2
+    assert "optvl is not installed" in r.output and "pip install 'sdtcli[avl]'" in r.output
+
+
+def test_missing_airfoil_files_are_named(tmp_path):
+    for name in ("supra.avl", "supra.mass"):
+        shutil.copy(INPUTS / "supra" / name, tmp_path / name)
+    problems = missing_files(str(tmp_path / "supra.avl"))
+    assert {p.value for p in problems} == {"fuseSupra.dat", "ag40d.dat", "ag41d.dat", "ag42d.dat", "ag43d.dat"}
+    r = _cli(["import", "avl", "supra.avl", "--mass", "supra.mass", "--cl", "0.5"], cwd=tmp_path)
+    assert r.returncode == 2 and r.stdout == ""
+    assert "supra.avl: line 20: BFILE = 'fuseSupra.dat': expected an existing file" in r.stderr
+
+
+def test_avl_stopping_is_reported_not_hidden(tmp_path, monkeypatch):
+    """Without the check, a missing airfoil makes AVL stop the process (status 0, no answer): said, exit 2."""
+    for name in ("supra.avl", "supra.mass"):
+        shutil.copy(INPUTS / "supra" / name, tmp_path / name)
+    monkeypatch.setattr(avl_geometry, "missing_files", lambda path: [])
+    mass = parse_mass((tmp_path / "supra.mass").read_text(), "supra.mass")
+    with pytest.raises(InputError) as info:
+        run_avl(str(tmp_path / "supra.avl"), str(tmp_path / "supra.mass"), mass, cl=0.5)
+    text = str(info.value.problems[0])
+    assert "AVL stopped" in text and "GETCAM" in text
+
+
+def test_unreadable_geometry(tmp_path):
+    bad = tmp_path / "bad.avl"
+    bad.write_text("junk\n0.0\n1 0 0\nnot numbers here\n")
+    mass = INPUTS / "plane" / "plane.mass"
+    r = _cli(["import", "avl", str(bad), "--mass", str(mass), "--cl", "0.5"])
+    assert r.returncode == 2 and r.stdout == ""
+    assert "expected an AVL geometry file AVL can read" in r.stderr and "Read error on line" in r.stderr
+
+
+def test_no_temporary_files_left_behind(tmp_path):
+    folder = INPUTS / "plane"
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    r = subprocess.run([sys.executable, "-m", "sdtcli", "import", "avl", str(folder / "plane.avl"), "--mass",
+                        str(folder / "plane.mass"), "--cl", "0.5"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert list(tmp_path.iterdir()) == []
+    assert r.stdout.startswith("# Imported from AVL by sdt import avl")
