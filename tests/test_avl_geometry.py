@@ -226,16 +226,17 @@ def test_missing_airfoil_files_are_named(tmp_path):
     assert "supra.avl: line 20: BFILE = 'fuseSupra.dat': expected an existing file" in r.stderr
 
 
-def test_avl_stopping_is_reported_not_hidden(tmp_path, monkeypatch):
-    """Without the check, a missing airfoil makes AVL stop the process (status 0, no answer): said, exit 2."""
-    for name in ("supra.avl", "supra.mass"):
-        shutil.copy(INPUTS / "supra" / name, tmp_path / name)
-    monkeypatch.setattr(avl_geometry, "missing_files", lambda path: [])
-    mass = parse_mass((tmp_path / "supra.mass").read_text(), "supra.mass")
+def test_avl_stopping_is_reported_not_hidden(monkeypatch):
+    """AVL's Fortran can stop the process with status 0 and no answer (seen: a missing airfoil file, which
+    reads uninitialised memory, so not reproducibly): the parent says so with AVL's last words, exit 2."""
+    said = "import sys; print(' *** GETCAM: Array overflow.  Increase NSIZ to 1296667184', file=sys.stderr)"
+    monkeypatch.setattr(avl_geometry, "SESSION", ("-c", said))
+    folder = INPUTS / "plane"
+    mass = parse_mass((folder / "plane.mass").read_text(), "plane.mass")
     with pytest.raises(InputError) as info:
-        run_avl(str(tmp_path / "supra.avl"), str(tmp_path / "supra.mass"), mass, cl=0.5)
+        run_avl(str(folder / "plane.avl"), str(folder / "plane.mass"), mass, cl=0.5)
     text = str(info.value.problems[0])
-    assert "AVL stopped" in text and "GETCAM" in text
+    assert "AVL stopped (exit status 0); it said: *** GETCAM: Array overflow." in text
 
 
 def test_unreadable_geometry(tmp_path):

@@ -26,6 +26,7 @@ from .avl import LENGTH_UNITS, MASS_UNITS, TIME_UNITS, Imported, Listing, MassDa
 from .errors import InputError, Problem, Verbatim
 
 MODELS = ("rigid_trim_attitude", "apparent_mass_trim_attitude", "as_normally_run")
+SESSION = ("-m", "sdtcli.avl_session")  # the child's arguments after the interpreter
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,7 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
         "models": list(models),
     }
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    process = subprocess.run([sys.executable, "-m", "sdtcli.avl_session"], input=json.dumps(request),
+    process = subprocess.run([sys.executable, *SESSION], input=json.dumps(request),
                              capture_output=True, text=True, env=env, check=False)
     messages = process.stderr
     try:
