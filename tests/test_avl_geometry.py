@@ -80,7 +80,7 @@ def test_modes_equal_avls_own_in_the_same_session(sessions, name, bank):
     assert len(theirs) == 8
     assert relative_difference(ours, theirs) < 1e-9
     assert result.avl_agreement is not None and result.avl_agreement < 1e-9
-    assert "Checked: sdt's eigenvalues of this file equal AVL's own" in result.header
+    assert "Checked: sdt's eigenvalues of the rigid-body file equal AVL's own" in result.header
     # AVL as normally run is a different model (elevation 0, apparent mass): reported in
     # docs/validation.md by tools/avl_agreement.py, not asserted beyond being a real difference
     assert relative_difference(ours, run.eigenvalues["as_normally_run"]) > 1e-6
@@ -256,3 +256,39 @@ def test_no_temporary_files_left_behind(tmp_path):
     assert r.returncode == 0, r.stderr
     assert list(tmp_path.iterdir()) == []
     assert r.stdout.startswith("# Imported from AVL by sdt import avl")
+
+
+def test_apparent_mass_file_is_avls_model_but_for_gravity_on_the_apparent_mass(sessions):
+    """--apparent-mass: the rigid file checked first, then AVL's apparent mass added (sdtcli.avl_apparent).
+
+    Against AVL's own with apparent mass at the trim attitude, only AVL's gravity on the apparent mass is
+    missing (tests/test_avl_apparent.py shows sdt = AVL without that term to 1e-10): measured on the vanilla
+    plane, roll, short period and Dutch roll within 4.3e-4, the phugoid 2.1e-3, the spiral 6e-3; without
+    the apparent mass the roll root is 24% off.
+    """
+    from sdtcli.avl_geometry import paired
+
+    for bank in (0.0, 30.0):
+        run, mass = sessions("vanilla", bank)
+        rigid = import_geometry(run, mass)
+        result = import_geometry(run, mass, apparent_mass=True)
+        assert result.avl_agreement is not None and result.avl_agreement < 1e-9  # the rigid file's check
+        assert "AVL's own with its apparent mass (trim attitude) differs from this file by" in result.header
+        assert "Not in this file: AVL's gravity on the apparent mass" in result.header
+        assert "rigid body plus AVL's apparent mass of the air" in result.header
+        assert result.document["derivatives"]["CZ_alphahat"] < 0  # -Ma dw/dt: the air resists heave
+        assert result.document["mass"]["Ixx"] > rigid.document["mass"]["Ixx"]
+        theirs = run.eigenvalues["apparent_mass_trim_attitude"]
+        pairs = paired(dynamic_eigenvalues(result.document), theirs)
+        rel = sorted(abs(a - b) / abs(a) for a, b in pairs)
+        assert rel[-1] < 1e-2  # the spiral, a small difference of gravity terms AVL's Ma g moves
+        assert rel[-3] < 3e-3  # everything but the spiral (a real root) and the phugoid pair's worst
+        without = sorted(abs(a - b) / abs(a) for a, b in paired(dynamic_eigenvalues(rigid.document), theirs))
+        assert without[-1] > 0.2
+
+
+def test_apparent_mass_needs_a_geometry():
+    r = CliRunner().invoke(app, ["import", "avl", str(LISTINGS / "b737.sb"), "--mass", str(LISTINGS / "b737.mass"),
+                                 "--apparent-mass"])
+    assert r.exit_code == 2
+    assert "--apparent-mass: with a listing: expected a GEOMETRY.avl" in r.output

@@ -495,6 +495,7 @@ def _require(listing: Listing, keys, problems: list[Problem]) -> dict[str, float
     return found
 
 
+RIGID_MODEL = "rigid body (no apparent mass of the air), quasi-steady (no hat derivatives)"
 HEADER_KEYS = ("Sref", "Cref", "Bref", "Xref", "Yref", "Zref", "Alpha", "Beta", "CLtot", "CDtot")
 
 
@@ -615,7 +616,7 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
                     density: float | None = None, gravity: float | None = None, bank: float | None = None,
                     aileron: str | None = None, elevator: str | None = None, rudder: str | None = None,
                     sources_note: str = "", sources: str | None = None, derivation: str | None = None,
-                    trim: str | None = None) -> Imported:
+                    trim: str | None = None, model: str | None = None) -> Imported:
     """One or two listings (a ``.st``, a ``.sb``, or both of the same run) and a mass file -> an sdt document.
 
     airspeed in m/s or ft/s, density kg/m^3 or slug/ft^3, gravity m/s^2 or ft/s^2
@@ -623,7 +624,8 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
     ft, slug, s; otherwise si); bank in degrees.  The ``.sb`` is exact and
     wins when both are given; the ``.st`` then cross-checks it.  ``sources``,
     ``derivation`` and ``trim`` replace the header's account of where the
-    numbers came from (for :mod:`sdtcli.avl_geometry`, which makes the listing).
+    numbers came from (for :mod:`sdtcli.avl_geometry`, which makes the listing);
+    ``model`` replaces :data:`RIGID_MODEL` in the account of the model written.
     """
     problems: list[Problem] = []
     warnings: list[str] = []
@@ -877,7 +879,7 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
              f"AVL run case: {main.run_case or '(not named)'}; configuration: {main.configuration or '(none)'}; "
              f"alpha = {alpha_deg:.9g} deg, CL = {CL:.9g}, CD = {CD:.9g}, Mach = {main.get('Mach') or 0:g}.",
              *([f"{trim}."] if trim else []),
-             "Model written: rigid body (no apparent mass of the air), quasi-steady (no hat derivatives), "
+             f"Model written: {model or RIGID_MODEL}, "
              f"{'a level turn at bank ' + format(bank_deg, '.6g') + ' deg' if turn else 'straight and level flight'}"
              " at the trim's CL (V = sqrt(2 m g / (rho S CL cos(bank))))"
              + ("" if airspeed is None else f" but at --airspeed {airspeed:g}") + ".",

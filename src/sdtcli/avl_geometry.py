@@ -18,6 +18,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -109,8 +110,11 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
         "models": list(models),
     }
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    process = subprocess.run([sys.executable, *SESSION], input=json.dumps(request),
-                             capture_output=True, text=True, env=env, check=False)
+    # the child's temporary files live here; removed by us, also when we are interrupted (the child
+    # is then killed by subprocess.run and cannot clean up)
+    with tempfile.TemporaryDirectory(prefix="sdt-optvl-") as private:
+        process = subprocess.run([sys.executable, *SESSION], input=json.dumps({**request, "private": private}),
+                                 capture_output=True, text=True, env=env, check=False)
     messages = process.stderr
     try:
         answer = json.loads(process.stdout)
@@ -178,22 +182,30 @@ def _last_lines(text: str, n: int = 3) -> str:
 
 
 def import_geometry(run: AvlRun, mass: MassData, *, density: float | None = None, gravity: float | None = None,
-                    sources_note: str = "") -> Imported:
+                    apparent_mass: bool = False, sources_note: str = "") -> Imported:
     """The sdt document of an AVL session: :func:`sdtcli.avl.import_listings` on its exact body-axis listing.
 
     The condition is AVL's trim: V, bank, rho and g as AVL used them
     (checked against each other: V = sqrt(2 m g / (rho S CL cos(bank)))).
+    With ``apparent_mass``, AVL's apparent mass and inertia of the air are
+    added (:func:`sdtcli.avl_apparent.apparent_mass_terms`: added inertia,
+    hat and rate derivatives; AVL's gravity on the apparent mass is left out).
+    Either way the rigid-body file is first checked against AVL's own
+    eigenvalues in the same session (:data:`AGREEMENT`).
     """
     request = run.request
-    result = import_listings(
-        [run.listing], mass, density=density, gravity=gravity, bank=request.get("bank") or 0.0,
-        aileron=run.map.get("aileron"), elevator=run.map.get("elevator"), rudder=run.map.get("rudder"),
-        sources_note=sources_note,
-        sources=f"geometry {run.listing.source} ({run.listing.version}, configuration "
-                f"'{run.listing.configuration}')",
-        derivation="AVL's exact body-axis derivatives at the trim (the content of a .sb listing, unrounded), "
-                   "rotated by alpha into stability axes",
-        trim=_trim_line(run))
+    common: dict = {
+        "density": density, "gravity": gravity, "bank": request.get("bank") or 0.0,
+        "aileron": run.map.get("aileron"), "elevator": run.map.get("elevator"), "rudder": run.map.get("rudder"),
+        "sources_note": sources_note,
+        "sources": f"geometry {run.listing.source} ({run.listing.version}, configuration "
+                   f"'{run.listing.configuration}')",
+        "derivation": "AVL's exact body-axis derivatives at the trim (the content of a .sb listing, unrounded), "
+                      "rotated by alpha into stability axes",
+        "trim": _trim_line(run),
+        "model": APPARENT_MODEL if apparent_mass else None,
+    }
+    result = import_listings([run.listing], mass, **common)
     V = result.document["condition"]["airspeed"]
     factors = _to_avl(mass)
     V_avl = run.parameters.get("velocity")
@@ -202,18 +214,67 @@ def import_geometry(run: AvlRun, mass: MassData, *, density: float | None = None
             f"AVL trimmed at V = {V_avl:.9g} in its units, sdt computes {V * factors['airspeed']:.9g}"),
             "consistent Lunit, Munit, Tunit, g and rho (please report this with the files)")])
     ours = dynamic_eigenvalues(result.document)
-    theirs = run.eigenvalues["rigid_trim_attitude"]
-    agreement = relative_difference(ours, theirs)
-    result.avl_agreement = agreement
+    agreement = relative_difference(ours, run.eigenvalues["rigid_trim_attitude"])
+    checked = (f"Checked: sdt's eigenvalues of the rigid-body file equal AVL's own (rigid body at the trim "
+               f"attitude, same session) to {agreement:.2g} relative.")
+    warnings = []
     if not agreement < AGREEMENT:
-        result.warnings.append(f"sdt's eigenvalues of the file written differ from AVL's own (same model: rigid "
-                               f"body, trim attitude) by {agreement:.3g} relative; expected below {AGREEMENT:g}. "
-                               "Please report this with the geometry and mass files")
-    result.header += (f"\nChecked: sdt's eigenvalues of this file equal AVL's own (rigid body at the trim "
-                      f"attitude, same session) to {agreement:.2g} relative.")
+        warnings.append(f"sdt's eigenvalues of the file written differ from AVL's own (same model: rigid "
+                        f"body, trim attitude) by {agreement:.3g} relative; expected below {AGREEMENT:g}. "
+                        "Please report this with the geometry and mass files")
+    if apparent_mass:
+        document, notes = _with_apparent_mass(result.document, run, mass)
+        result.document = document
+        result.header += "\n" + "\n".join(notes)
+        if "apparent_mass_trim_attitude" in run.eigenvalues:
+            left = relative_difference(dynamic_eigenvalues(document), run.eigenvalues["apparent_mass_trim_attitude"])
+            checked += (f"\nAVL's own with its apparent mass (trim attitude) differs from this file by {left:.2g} "
+                        "relative, all of it AVL's gravity on the apparent mass (docs/avl.md).")
+    result.avl_agreement = agreement
+    result.warnings.extend(warnings)
+    result.header += "\n" + checked
     return result
 
 
+def _with_apparent_mass(document: dict, run: AvlRun, mass: MassData) -> tuple[dict, list[str]]:
+    """The document plus AVL's apparent mass (:func:`sdtcli.avl_apparent.apparent_mass_terms`), and its notes."""
+    import math
+
+    from .aircraft_file import flight_condition, parse_aircraft
+    from .avl_apparent import apparent_mass_terms
+    from .trim import equilibrium
+
+    lname, mname, _ = mass.unit_names
+    english = lname == "ft" and mname == "slug"
+    fl, fm = (0.3048, 14.593902937206364) if english else (1.0, 1.0)
+    rho_avl = run.parameters["density"]  # AVL's named units: rho AMASS is then in the named mass unit
+    Ma = rho_avl * run.apparent_mass * MASS_UNITS[mname] / fm
+    Ia = rho_avl * run.apparent_inertia * MASS_UNITS[mname] * LENGTH_UNITS[lname] ** 2 / (fm * fl**2)
+    aircraft = parse_aircraft(document, "(sdt import avl)")
+    rates = np.ravel(equilibrium(aircraft, flight_condition(aircraft)).rates)
+    cond, ref = document["condition"], document["reference"]
+    terms = apparent_mass_terms(Ma, Ia, alpha=math.radians(run.listing.values["Alpha"]), airspeed=cond["airspeed"],
+                                density=cond["density"], area=ref["area"], span=ref["span"], chord=ref["chord"],
+                                rates=tuple(rates))
+    out = {**document, "mass": dict(document["mass"]), "derivatives": dict(document["derivatives"])}
+    m = out["mass"]
+    J = np.array([[m["Ixx"], -m.get("Ixy", 0.0), -m.get("Ixz", 0.0)],
+                  [-m.get("Ixy", 0.0), m["Iyy"], -m.get("Iyz", 0.0)],
+                  [-m.get("Ixz", 0.0), -m.get("Iyz", 0.0), m["Izz"]]]) + terms.inertia
+    m.update(Ixx=float(J[0, 0]), Iyy=float(J[1, 1]), Izz=float(J[2, 2]))
+    for key, (i, j) in (("Ixy", (0, 1)), ("Ixz", (0, 2)), ("Iyz", (1, 2))):
+        value = float(-J[i, j])
+        if abs(value) > 1e-12 * float(np.trace(J)):
+            m[key] = value
+        else:
+            m.pop(key, None)
+    for key, value in terms.derivatives.items():
+        out["derivatives"][key] = out["derivatives"].get(key, 0.0) + value
+    return out, terms.notes
+
+
+APPARENT_MODEL = ("rigid body plus AVL's apparent mass of the air (added inertia, hat and rate derivatives), "
+                  "quasi-steady aerodynamics")
 AGREEMENT = 1e-9  # the issue's bound; measured 1e-15..1e-13 on the public examples (docs/validation.md)
 _DYNAMIC = (0, 1, 2, 3, 4, 5, 9, 10)  # u v w p q r phi theta: AVL's eight non-trivial modes
 
@@ -228,16 +289,21 @@ def dynamic_eigenvalues(document: dict) -> np.ndarray:
     return np.linalg.eigvals(A[np.ix_(_DYNAMIC, _DYNAMIC)])
 
 
+def paired(ours: np.ndarray, theirs: np.ndarray) -> list[tuple[complex, complex]]:
+    """(AVL's, sdt's) eigenvalue pairs: the assignment with the least total relative difference."""
+    from scipy.optimize import linear_sum_assignment
+
+    theirs, ours = np.asarray(theirs), np.asarray(ours)
+    cost = np.abs(theirs[:, None] - ours[None, :]) / np.maximum(np.abs(theirs), 1e-300)[:, None]
+    rows, cols = linear_sum_assignment(cost)
+    return [(complex(theirs[i]), complex(ours[j])) for i, j in zip(rows, cols)]
+
+
 def relative_difference(ours: np.ndarray, theirs: np.ndarray) -> float:
-    """max over AVL's eigenvalues of |nearest of ours - it| / |it|, each of ours used once."""
+    """max over AVL's eigenvalues of |sdt's - AVL's| / |AVL's|, eigenvalues paired one to one (:func:`paired`)."""
     if len(ours) != len(theirs) or not len(theirs):
         return float("inf")
-    left = list(ours)
-    worst = 0.0
-    for lam in sorted(theirs, key=abs):
-        k = int(np.argmin([abs(x - lam) for x in left]))
-        worst = max(worst, abs(left.pop(k) - lam) / max(abs(lam), 1e-300))
-    return worst
+    return max(abs(a - b) / max(abs(a), 1e-300) for a, b in paired(ours, theirs))
 
 
 def _trim_line(run: AvlRun) -> str:

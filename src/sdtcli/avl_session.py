@@ -224,27 +224,23 @@ def main() -> int:
     answer = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)  # AVL writes to fd 1: send it to the captured stderr
     request = json.load(sys.stdin)
-    # optvl copies its library into a fresh package under the temporary directory and needs
-    # its bundled libraries beside it: a private directory keeps that away from other users
-    private = tempfile.mkdtemp(prefix="sdt-optvl-")
+    # optvl copies its library into a fresh package under the temporary directory and needs its
+    # bundled libraries beside it: the parent's private directory (it removes it, even when this
+    # process is killed) keeps that away from other sessions
+    private = request.get("private") or tempfile.mkdtemp(prefix="sdt-optvl-")
     tempfile.tempdir = private
+    import optvl
+
+    libs = os.path.join(os.path.dirname(os.path.dirname(optvl.__file__)), "optvl.libs")
+    if os.path.isdir(libs) and not os.path.exists(os.path.join(private, "optvl.libs")):
+        os.symlink(libs, os.path.join(private, "optvl.libs"))
     try:
-        import optvl
-
-        libs = os.path.join(os.path.dirname(os.path.dirname(optvl.__file__)), "optvl.libs")
-        if os.path.isdir(libs):
-            os.symlink(libs, os.path.join(private, "optvl.libs"))
-        try:
-            result: dict = {"ok": run(request)}
-        except SessionError as exc:
-            result = {"error": [exc.where, exc.key, exc.value, exc.expected]}
-        sys.stdout.flush()
-        json.dump(result, answer)
-        answer.flush()
-    finally:
-        import shutil
-
-        shutil.rmtree(private, ignore_errors=True)
+        result: dict = {"ok": run(request)}
+    except SessionError as exc:
+        result = {"error": [exc.where, exc.key, exc.value, exc.expected]}
+    sys.stdout.flush()
+    json.dump(result, answer)
+    answer.flush()
     return 0
 
 

@@ -49,6 +49,9 @@ def avl(
         metavar="NAME", help="The AVL control that is the elevator de (default: the one named elevator).")] = None,
     rudder: Annotated[str | None, typer.Option(
         metavar="NAME", help="The AVL control that is the rudder dr (default: the one named rudder).")] = None,
+    apparent_mass: Annotated[bool, typer.Option(
+        "--apparent-mass", help="GEOMETRY.avl: add AVL's apparent mass and inertia of the air (added inertia, hat "
+                                "and rate derivatives; AVL's gravity on the apparent mass is left out).")] = False,
     output: Output = None,
 ) -> None:
     """An sdt aircraft file (TOML) from AVL's .st / .sb listing, or its geometry, and its .mass file.
@@ -67,7 +70,7 @@ def avl(
 
     from .aircraft_file import dumps_aircraft, parse_aircraft
     from .avl import import_listings, parse_listing, parse_mass
-    from .errors import InputError, OptionError, Problem
+    from .errors import InputError, OptionError, Problem, Verbatim
     from .output import check_distinct
 
     targets = _outputs(listings[0], output=output)
@@ -105,6 +108,10 @@ def avl(
             if values.get(name) is not None:
                 problems.append(Problem(f"--{name}", "", values[name], "only with a GEOMETRY.avl (a listing's "
                                                                        "trim is already made)"))
+        if apparent_mass:
+            problems.append(Problem("--apparent-mass", "", Verbatim("with a listing"),
+                                    "a GEOMETRY.avl: AVL computes the apparent mass from the geometry, which a "
+                                    "listing does not carry"))
     elif values.get("cl") is not None and values.get("airspeed") is not None:
         problems.append(Problem("--cl/--airspeed", "", "both", "one of them: the other follows from the trim"))
     elif values.get("cl") is None and values.get("airspeed") is None:
@@ -134,9 +141,11 @@ def avl(
 
         run = run_avl(geometry[0], mass, mass_data, cl=values["cl"], airspeed=values["airspeed"],
                       bank=values["bank"] or 0.0, density=values["density"], gravity=values["gravity"],
-                      mach=values["mach"], aileron=aileron, elevator=elevator, rudder=rudder)
+                      mach=values["mach"], aileron=aileron, elevator=elevator, rudder=rudder,
+                      models=("rigid_trim_attitude", "apparent_mass_trim_attitude") if apparent_mass
+                      else ("rigid_trim_attitude",))
         result = import_geometry(run, mass_data, density=values["density"], gravity=values["gravity"],
-                                 sources_note=note)
+                                 apparent_mass=apparent_mass, sources_note=note)
     else:
         result = import_listings(parsed, mass_data, aileron=aileron, elevator=elevator, rudder=rudder,
                                  sources_note=note, airspeed=values["airspeed"], density=values["density"],
