@@ -292,3 +292,22 @@ def test_apparent_mass_needs_a_geometry():
                                  "--apparent-mass"])
     assert r.exit_code == 2
     assert "--apparent-mass: with a listing: expected a GEOMETRY.avl" in r.output
+
+
+def test_docs_table_is_what_the_sessions_give(sessions):
+    """docs/avl.md's table (written by tools/avl_agreement.py) against the same sessions run here."""
+    from conftest import ROOT
+
+    text = (ROOT / "docs" / "avl.md").read_text()
+    names = {"vanilla plane": "vanilla", "Supra": "supra", "Bubble Dancer": "bubble-dancer",
+             "OptVL UAV": "optvl-uav", "737 (M 0.7)": "b737"}
+    rows = [line.strip("|").split("|") for line in text.splitlines()
+            if line.startswith("| ") and line.split("|")[1].strip() in names]
+    assert len(rows) == 10
+    for row in rows:
+        name, bank, _cl, same, apparent, normal = (x.strip() for x in row)
+        run, mass = sessions(names[name], float(bank))
+        ours = dynamic_eigenvalues(import_geometry(run, mass).document)
+        assert float(same) < 1e-9
+        assert f"{relative_difference(ours, run.eigenvalues['apparent_mass_trim_attitude']):.2g}" == apparent
+        assert f"{relative_difference(ours, run.eigenvalues['as_normally_run']):.2g}" == normal

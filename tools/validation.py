@@ -320,6 +320,14 @@ The sources and every conversion are in the files' headers.
 Nelson's Navion roots are printed to three figures. Etkin's 747 lateral roots
 were computed from a matrix that differs from one rebuilt from his rounded
 tables by up to 0.5%.
+
+## AVL
+
+Files imported from AVL (listings and geometries) against AVL's own
+eigenvalues, in the same optvl session and as AVL is normally run: see
+[avl.md](avl.md#validation), reproduced by `tools/avl_agreement.py` and
+`tools/avl_listing_modes.py` (they need the `avl` extra, so they are not
+run here).
 """
     return text, rows
 
