@@ -37,8 +37,11 @@ def mass(name):
 
 
 def eigenvalues(document, climb=0.0):
+    """The file's eight eigenvalues; ``climb`` is written into its condition (AVL's model at elevation 0
+    keeps the trim's derivatives; an override would let CZ_mu follow the lift of the climb)."""
+    document = {**document, "condition": {**document["condition"], "climb": climb}}
     aircraft = parse_aircraft(document, "imported.toml")
-    A = linearize(aircraft, flight_condition(aircraft, climb=climb)).A
+    A = linearize(aircraft, flight_condition(aircraft)).A
     return np.linalg.eigvals(A[np.ix_(DYNAMIC, DYNAMIC)])
 
 
@@ -239,19 +242,21 @@ def test_estimated_drag_moves_the_longitudinal_modes_little():
 
 
 def test_sb_route_against_avl_eigenvalues():
-    """b737.sb with AVL's own b737.eig (same old AVL): measured, not to the printed precision.
+    """b737.sb with AVL's own b737.eig (same old AVL), sdt at climb = -alpha (AVL's elevation 0).
 
-    AVL linearizes about elevation 0 (sdt climb = -alpha) with the air's apparent mass; a listing
-    carries neither.  Measured: phugoid 3e-4, spiral 0.4%, roll 2%, Dutch roll 4-7%, short period 5-7%
-    (docs/avl.md).  The bound below records that, it does not validate it.
+    b737.eig includes the air's apparent mass, which a listing does not carry: measured phugoid 1.6e-4,
+    spiral 0.39%, roll 2.0%, Dutch roll 5.4%, short period 7.4%, all of it the apparent mass
+    (tests/test_avl_listing_modes.py feeds the listing to AVL's own SYSMAT and reproduces b737.eig
+    within the printed digits; docs/avl.md).  The bounds below are those measurements with margin.
     """
     r = import_listings([listing("b737.sb")], mass("b737.mass"))
     ours = eigenvalues(r.document, climb=-r.alpha_deg)
     theirs = avl_eigenvalues(LISTINGS / "b737.eig")
     rel = [np.min(np.abs(ours - lam)) / abs(lam) for lam in theirs]
     phugoid = [x for x, lam in zip(rel, theirs) if abs(lam) < 0.06 and lam.imag]
-    assert max(phugoid) < 1e-3
+    assert max(phugoid) < 2e-4
     assert max(rel) < 0.08
+    assert min(rel) > 1e-4  # not the same model: the apparent mass is missing, by a measurable amount
 
 
 def test_moment_reference_moved_to_the_cg():

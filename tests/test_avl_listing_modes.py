@@ -76,18 +76,16 @@ def test_avl352_supra_sb_moved_to_the_cg_reproduces_avls_own_modes(measured):
     case's CG.  So AVL about the mass CG has that drag at the CG, while a rigid
     transfer of the listing's moments keeps it at the listing's point, 1.6 in
     below: Cm differs by CDo cos(alpha) dz / c = 3.2e-3 and the phugoid by
-    2.5%.  With the CDo part left at the CG (AVL's convention,
-    ``cdo_at_cg``), the file reproduces AVL's eigenvalues to the same 1e-12
-    as b737.sb (measured 5.7e-14; 16-digit bound 3.9e-15).
+    2.5%.  import_listings leaves the CDo part at the CG (AVL's convention),
+    and the file reproduces AVL's eigenvalues to the same 1e-12 as b737.sb
+    (measured 5.7e-14; 16-digit bound 3.9e-15).
     """
     r = measured["supra"]
     assert r["moved_to_cg"]
     assert r["cg"][2] == pytest.approx(1.6035644585, rel=1e-9) and r["reference"][2] == 0.0
     assert r["alpha_after_modes"] == pytest.approx(r["alpha_listing"], rel=1e-12)  # AVL kept the listing's state
     assert r["rounding_bound"] < 1e-14
-    assert r["agreement_cdo_at_cg"] < 1e-12
-    # import_listings as it is moves the CDo force too: a different airplane from AVL's about the CG
-    assert r["agreement"] == pytest.approx(0.0249, rel=0.02)
+    assert r["agreement"] < 1e-12
 
 
 def test_sysmat_alone_is_avls_mode_analysis(measured):

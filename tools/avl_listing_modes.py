@@ -21,9 +21,9 @@ tests/test_avl_listing_modes.py asserts these numbers.  What ``measure()`` compa
    profile-drag parameter CDo (the .avl file's ``CDo``, 0.015) at its
    reference point with no moment (aero.f adds CDREF to CFTOT and CFTOT_U
    only), so about the CG AVL's airplane has that drag at the CG, while a
-   rigid transfer of the listing's moments keeps it at the listing's point:
-   ``cdo_at_cg`` redoes import_listings' transfer with the CDo part of the
-   listing's forces left at the CG, AVL's convention.
+   rigid transfer of the listing's moments would keep it at the listing's
+   point: import_listings leaves the CDo part of the forces at the CG, AVL's
+   convention.
 2. The older printed ``listings/b737.sb`` (6 decimals) and ``b737.eig``
    (AVL's eigenvalues as normally run: apparent mass on, elevation 0) of an
    older AVL whose lateral derivatives differ from 3.52's.  AVL's SYSMAT
@@ -56,7 +56,6 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from sdtcli.avl import (  # noqa: E402
     Listing,
-    body_to_stability,
     import_listings,
     parse_listing,
     parse_mass,
@@ -346,38 +345,6 @@ def reference_offset_stability(x: Listing, mass) -> np.ndarray:
     return rotation_body_to_stability(math.radians(v["Alpha"])) @ (GEOMETRY_TO_STANDARD @ offset)
 
 
-def cdo_table(x: Listing) -> np.ndarray:
-    """The .sb table of AVL's profile-drag parameter CDo alone (taken as the listing's CDvis), body axes.
-
-    aero.f: CFTOT_U(L, IU) += CDREF (delta_L,IU |V| + VINF(L) VINF(IU) / |V|)
-    for the three velocity components, nothing in the moments or the rate
-    columns (the force acts at AVL's reference point); |V| = 1 at the trim.
-    """
-    a = math.radians(x.values["Alpha"])
-    vinf = np.array([math.cos(a), 0.0, math.sin(a)])  # geometry axes, beta = 0
-    cdref = x.values.get("CDvis") or 0.0
-    U = np.zeros((6, 6))
-    U[:3, :3] = cdref * (np.eye(3) + np.outer(vinf, vinf))
-    return dermatb_factors(x.values["Bref"], x.values["Cref"]) * U
-
-
-def cdo_at_cg(x: Listing, mass) -> dict:
-    """import_listings' document with the CDo part of the forces left at the CG (AVL's convention) when moving.
-
-    The transfer is linear: T(table) = table + Delta(table).  AVL about the CG
-    has its CDo force at the CG: T(table - cdo) + cdo = T(table) - Delta(cdo).
-    """
-    result = import_listings([x], mass)
-    b, c = x.values["Bref"], x.values["Cref"]
-    cdo = body_to_stability(cdo_table(x), math.radians(x.values["Alpha"]), b, c)
-    moved = transfer_moments(cdo, np.zeros((6, 0)), np.zeros(6), reference_offset_stability(x, mass), b, c)[0]
-    table = result.table - (moved - cdo)
-    document = copy.deepcopy(result.document)
-    document["derivatives"] = {f"{ROWS[i]}_{SDT_VARIABLES[j]}": float(table[i, j])
-                               for i in range(6) for j in range(6) if table[i, j] != 0.0}
-    return document
-
-
 def moved_to(table: np.ndarray, span: float, chord: float, reference, cg) -> np.ndarray:
     """A body-axis .sb table's moments moved rigidly from ``reference`` to ``cg`` (geometry axes, Lunit)."""
     d = GEOMETRY_TO_STANDARD @ (np.asarray(reference, dtype=float) - np.asarray(cg, dtype=float))
@@ -416,7 +383,6 @@ def measure() -> dict:
             "avl": session["own"]["rigid_trim_attitude"],
         }
         if name == "supra":
-            out[name]["agreement_cdo_at_cg"] = relative_difference(dynamic_eigenvalues(cdo_at_cg(x, mass)), theirs)
             out[name]["alpha_after_modes"] = session["alpha_after_modes"]
             out[name]["reference"] = [sv["Xref"], sv["Yref"], sv["Zref"]]
             out[name]["cg"] = session["cg"]
@@ -485,7 +451,7 @@ def tables(m: dict) -> str:
         r = m[name]
         agreement = _e(r["agreement"])
         if name == "supra":
-            agreement += f"; {_e(r['agreement_cdo_at_cg'])} with CDo kept at the CG (AVL's convention)"
+            agreement += " (CDo left at the CG, AVL's convention)"
         lines.append(f"| avl352/{name}.sb | {r['alpha_session']:.13g} vs {r['alpha_listing']:.13g}; within "
                      f"{_e(r['derivatives_max_abs_difference'])} | {'yes' if r['moved_to_cg'] else 'no'} | "
                      f"{_e(r['rounding_bound'])} | {agreement} |")

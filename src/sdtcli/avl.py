@@ -786,15 +786,25 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
 
     if moved:
         d = rotation_body_to_stability(alpha) @ (np.diag([-1.0, 1.0, -1.0]) @ offset_geom)  # stability axes
-        C0 = _coefficients(main)
-        table, controls_stab, residual = transfer_moments(table, controls_stab, C0, d, head["Bref"], head["Cref"])
+        # AVL adds its profile-drag parameter CDo to the forces only (aero.f: no moment, no rate terms): it
+        # acts at AVL's reference point, which AVL's own analysis puts at the CG. So its part of the
+        # forces stays at the CG; the rest moves rigidly. CDo is taken as the listing's CDvis.
+        cdo_part = np.zeros((6, 6))
+        cdo_part[0, 0], cdo_part[1, 1], cdo_part[2, 2] = -2.0 * cdo, -cdo, -cdo  # -CDo |v| v, stability axes
+        C0 = _coefficients(main) - np.array([-cdo, 0.0, 0.0, 0.0, 0.0, 0.0])
+        table, controls_stab, residual = transfer_moments(table - cdo_part, controls_stab, C0, d, head["Bref"],
+                                                          head["Cref"])
+        table = table + cdo_part
         warnings.append(f"the listing's moment reference (Xref, Yref, Zref = "
                         f"{', '.join(f'{head[k]:.6g}' for k in ('Xref', 'Yref', 'Zref'))}) is not the CG of "
                         f"{mass.source} ({', '.join(f'{x:.6g}' for x in mass.cg_lunit)}): moments moved to the CG; "
                         f"about it the trim leaves Cl, Cm, Cn = {', '.join(f'{x:.3g}' for x in residual)}, which sdt "
                         "takes as balanced (trim AVL about the CG for a consistent file)")
         notes.append("moments transferred from the listing's reference point to the mass file's CG (exact, "
-                     "wings level)")
+                     "wings level)" + (f"; the profile drag CDvis = {cdo:g} is taken as AVL's CDo parameter, which "
+                                       "AVL applies at its reference point, the CG in its own analysis, so it is "
+                                       "left at the CG (strip profile drag from CDCL polars would move with the "
+                                       "strips)" if cdo else ""))
 
     # controls by name
     chosen: dict[str, str | None] = {}

@@ -56,7 +56,6 @@ class AvlRun:
     map: dict[str, str | None]
     parameters: dict[str, float]
     messages: str = ""
-    unit_length: float = 1.0
     request: dict = field(default_factory=dict)
 
 
@@ -140,8 +139,7 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
                       control_derivatives=derivatives)
     eigen = {k: np.array([complex(a, b) for a, b in v]) for k, v in ok["eigenvalues"].items()}
     return AvlRun(listing, f"{ok['version']:g}", np.array(ok["apparent_mass"]), np.array(ok["apparent_inertia"]),
-                  tuple(ok["attitude_deg"]), eigen, ok["map"], ok["parameters"], messages, ok["unit_length"],
-                  request)
+                  tuple(ok["attitude_deg"]), eigen, ok["map"], ok["parameters"], messages, request)
 
 
 def missing_files(geometry: str) -> list[Problem]:

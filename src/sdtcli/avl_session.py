@@ -193,7 +193,6 @@ def run(request: dict) -> dict:
         "deflections": {k: float(v) for k, v in solver.get_control_deflections().items()},
         "control_derivatives": control_derivatives,
         "parameters": parameters,
-        "unit_length": float(solver.get_avl_fort_arr("UN_R", "UNITL")),
         "apparent_mass": saved[0].tolist(),
         "apparent_inertia": saved[1].tolist(),
         "attitude_deg": [math.degrees(x) for x in attitude],
