@@ -311,3 +311,21 @@ def test_docs_table_is_what_the_sessions_give(sessions):
         assert float(same) < 1e-9
         assert f"{relative_difference(ours, run.eigenvalues['apparent_mass_trim_attitude']):.2g}" == apparent
         assert f"{relative_difference(ours, run.eigenvalues['as_normally_run']):.2g}" == normal
+
+
+def test_trim_at_an_airspeed_in_a_turn_with_another_density():
+    """--airspeed V --bank 20 --density: AVL trims at that V (C1 sets CL from it), in the file's units (ft/s)."""
+    folder = INPUTS / "plane"
+    mass = parse_mass((folder / "plane.mass").read_text(), "plane.mass")
+    run = run_avl(str(folder / "plane.avl"), str(folder / "plane.mass"), mass, airspeed=60.0, bank=20.0,
+                  density=0.002)
+    result = import_geometry(run, mass, density=0.002)
+    cond = result.document["condition"]
+    assert result.document["units"] == "english"
+    assert cond["airspeed"] == pytest.approx(60.0, rel=1e-9)
+    assert cond["density"] == 0.002 and cond["bank"] == 20.0
+    assert run.parameters["velocity"] == pytest.approx(60.0, rel=1e-12)
+    W = mass.mass / 14.593902937206364 * cond["gravity"]
+    CL = 2 * W / (0.002 * 60.0**2 * result.document["reference"]["area"] * math.cos(math.radians(20.0)))
+    assert run.listing.values["CLtot"] == pytest.approx(CL, rel=1e-9)
+    assert result.avl_agreement < 1e-9

@@ -112,7 +112,8 @@ def _parse_printed(text: str, source: str) -> Listing:
         raise InputError([Problem(source, "", _first_line(text),
                                   "an AVL 3.3x-3.5x stability-axis (.st) or body-axis (.sb) listing: no "
                                   "'Stability-axis derivatives...' or 'Geometry-axis derivatives...' heading "
-                                  "(write it from AVL's OPER menu with ST or SB)")])
+                                  "(write it from AVL's OPER menu with ST or SB; a geometry file to run in AVL "
+                                  "is named *.avl)")])
     listing = Listing(source, kind, "printed", "")
     lines = text.splitlines()
     labels: dict[str, str] = {}  # "d3" -> "aileron", from the control-column heading line

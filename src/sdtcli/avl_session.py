@@ -97,11 +97,12 @@ def run(request: dict) -> dict:
         solver.set_trim_condition("dens", float(request["density"]))
     if request.get("gravity") is not None:
         solver.set_trim_condition("G", float(request["gravity"]))
+    # the bank first: AVL's C1 recomputes V from CL when the bank changes, so CL or V is set last
+    solver.set_trim_condition("bankAng", float(request.get("bank") or 0.0))
     if request.get("cl") is not None:
         solver.set_trim_condition("CL", float(request["cl"]))
     else:
         solver.set_trim_condition("velocity", float(request["airspeed"]))
-    solver.set_trim_condition("bankAng", float(request.get("bank") or 0.0))
     chosen: dict[str, str | None] = {}
     for role, given in request["map"].items():  # role: aileron, elevator, rudder
         if given is not None and given not in names:

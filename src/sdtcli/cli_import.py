@@ -125,10 +125,11 @@ def avl(
             except InputError as exc:
                 problems.extend(exc.problems)
     else:
-        try:
-            _read(geometry[0])
-        except InputError as exc:
-            problems.extend(exc.problems)
+        try:  # readable; AVL itself reads the bytes (a Latin-1 comment is no error)
+            with open(geometry[0], "rb") as f:
+                f.read(1)
+        except OSError as exc:
+            problems.append(Problem(geometry[0], "", Verbatim(exc.strerror or str(exc)), "a readable file"))
     try:
         mass_data = parse_mass(_read(mass), mass)
     except InputError as exc:
