@@ -329,3 +329,42 @@ def test_trim_at_an_airspeed_in_a_turn_with_another_density():
     CL = 2 * W / (0.002 * 60.0**2 * result.document["reference"]["area"] * math.cos(math.radians(20.0)))
     assert run.listing.values["CLtot"] == pytest.approx(CL, rel=1e-9)
     assert result.avl_agreement < 1e-9
+
+
+OPTVL_WRITER = r"""
+import ctypes, sys
+from optvl import OVLSolver
+s = OVLSolver(geo_file="supra.avl", mass_file="supra.mass")
+s.set_trim_condition("CL", 0.5)
+s.set_constraint("elevator", "Cm", 0.0)
+s.execute_run(tol=1e-10)
+sys.stdout.flush()
+getattr(ctypes.CDLL(s.avl.__file__), sys.argv[1])(ctypes.byref(ctypes.c_int(6)))  # AVL's DERMATS/DERMATB
+"""
+
+
+def test_listings_written_by_optvl_are_recognised(tmp_path, sessions):
+    """optvl's own DERMATS/DERMATB (AVL 3.52's format, captured from its stdout with optvl's 'mrftot: fileid'
+    line first): read, and the .sb gives the geometry route's file; its .st's CYb omits -CDo as AVL's does."""
+    from sdtcli.avl import import_listings, parse_listing
+
+    folder = INPUTS / "supra"
+    paths = {}
+    for routine, suffix in (("dermats_", "st"), ("dermatb_", "sb")):
+        out = subprocess.run([sys.executable, "-c", OPTVL_WRITER, routine], cwd=folder, capture_output=True,
+                             text=True, check=True).stdout
+        assert out.startswith("mrftot: fileid = DERMAT")
+        paths[suffix] = tmp_path / f"supra.{suffix}"
+        paths[suffix].write_text(out)
+    st = parse_listing(paths["st"].read_text(), "supra.st")
+    sb = parse_listing(paths["sb"].read_text(), "supra.sb")
+    assert st.kind == "st" and sb.kind == "sb" and "written by optvl" in sb.version
+    assert st.values["CDvis"] == pytest.approx(0.015)
+    assert st.values["CYb"] - sb.values["CYv"] == pytest.approx(st.values["CDvis"], rel=1e-9)  # AVL's error 1
+    mass = parse_mass((folder / "supra.mass").read_text(), "supra.mass")
+    listed = import_listings([st, sb], mass)
+    run, _ = sessions("supra", 0.0)
+    geo = import_geometry(run, mass).document
+    for key, value in geo["derivatives"].items():
+        assert listed.document["derivatives"].get(key, 0.0) == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    assert not [w for w in listed.warnings if "disagrees" in w]  # the .st cross-checks the .sb

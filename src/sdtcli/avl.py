@@ -89,8 +89,21 @@ def _number(text: str) -> float | None:
     return float(text.replace("D", "E").replace("d", "e"))
 
 
+_OPTVL_LINE = re.compile(r"^\s*mrftot: fileid = (DERMAT[SB])\s*$")
+
+
 def parse_listing(text: str, source: str) -> Listing:
-    """Read an AVL ``.st`` or ``.sb`` listing (printed or machine-readable) written by AVL 3.3x-3.5x."""
+    """Read an AVL ``.st`` or ``.sb`` listing (printed or machine-readable) written by AVL 3.3x-3.5x.
+
+    Also a listing written by optvl's own routines (its DERMATS/DERMATB, AVL
+    3.52's machine-readable format, captured from its standard output): they
+    start with optvl's debugging line ``mrftot: fileid = DERMATS``.
+    """
+    first, newline, rest = text.partition("\n")
+    if _OPTVL_LINE.match(first) and rest.lstrip().startswith(("DERMATS", "DERMATB")):
+        listing = _parse_machine_readable(rest, source, first_line=2)
+        listing.version += ", written by optvl"
+        return listing
     stripped = text.lstrip()
     if stripped.startswith(("DERMATS", "DERMATB")):
         return _parse_machine_readable(text, source)
@@ -206,13 +219,13 @@ def _first_line(text: str) -> str:
     return "(empty file)"
 
 
-def _parse_machine_readable(text: str, source: str) -> Listing:
+def _parse_machine_readable(text: str, source: str, first_line: int = 1) -> Listing:
     lines = text.splitlines()
     head = lines[0].strip()
     kind = "st" if head.startswith("DERMATS") else "sb"
     version = lines[1].strip() if len(lines) > 1 else ""
     if version != "VERSION 1.0":
-        raise InputError([Problem(source, "line 2", version or "(missing)",
+        raise InputError([Problem(source, f"line {first_line + 1}", version or "(missing)",
                                   "'VERSION 1.0' (the machine-readable listing format of AVL 3.40-3.5x)")])
     listing = Listing(source, kind, "machine-readable", f"machine-readable {head} {version} (AVL 3.40 or later)")
     problems: list[Problem] = []
@@ -275,7 +288,7 @@ def _parse_machine_readable(text: str, source: str) -> Listing:
         for word in words:
             value = _number(word)
             if value is None:
-                problems.append(Problem(source, f"line {i}", word, "a number"))
+                problems.append(Problem(source, f"line {i + first_line - 1}", word, "a number"))
                 value = math.nan
             values.append(value)
         if len(keys) == 1 and keys[0].endswith("*"):  # one value per control or design variable
@@ -289,7 +302,8 @@ def _parse_machine_readable(text: str, source: str) -> Listing:
                         listing.control_derivatives[(row, name)] = value
             continue
         if len(keys) != len(values):
-            problems.append(Problem(source, f"line {i}", s[:60], f"{len(keys)} numbers for {', '.join(keys)}"))
+            problems.append(Problem(source, f"line {i + first_line - 1}", s[:60],
+                                    f"{len(keys)} numbers for {', '.join(keys)}"))
             continue
         for key, value in zip(keys, values):
             if value <= UNDEFINED:
