@@ -99,7 +99,7 @@ def parse_listing(text: str, source: str) -> Listing:
     3.52's machine-readable format, captured from its standard output): they
     start with optvl's debugging line ``mrftot: fileid = DERMATS``.
     """
-    first, newline, rest = text.partition("\n")
+    first, _, rest = text.partition("\n")
     if _OPTVL_LINE.match(first) and rest.lstrip().startswith(("DERMATS", "DERMATB")):
         listing = _parse_machine_readable(rest, source, first_line=2)
         listing.version += ", written by optvl"
