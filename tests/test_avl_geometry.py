@@ -14,6 +14,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -181,7 +182,8 @@ def test_cli_writes_nothing_on_failure(tmp_path):
     r = _cli(["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass"),
               "--airspeed", "0.01", "-o", str(out)])
     assert r.returncode == 2
-    assert "plane.avl: trim" in r.stderr and "AVL ended at alpha" in r.stderr
+    assert "plane.avl: AVL's trim did not converge: expected a condition AVL can trim" in r.stderr
+    assert "it ended with Cm (by elevator) = " in r.stderr
     assert "Traceback" not in r.stderr
     assert out.read_text() == "keep me\n"
     assert r.stdout == ""
@@ -368,3 +370,151 @@ def test_listings_written_by_optvl_are_recognised(tmp_path, sessions):
     for key, value in geo["derivatives"].items():
         assert listed.document["derivatives"].get(key, 0.0) == pytest.approx(value, rel=1e-9, abs=1e-12), key
     assert not [w for w in listed.warnings if "disagrees" in w]  # the .st cross-checks the .sb
+
+
+# ---------------------------------------------------------------- found in review: each was a real failure
+
+def test_left_turn_is_the_mirror_of_the_right_one(sessions):
+    """AVL's C1 trims right turns only (a negative bank was silently trimmed wings level): sdt mirrors the rates.
+
+    The vanilla plane is symmetric: in a left turn its rates p', r' and its aileron and rudder reverse, q,
+    alpha and the elevator stay, and the modes are the same as in the right turn.
+    """
+    right, mass = sessions("vanilla", 30.0)
+    left, _ = _session("vanilla", -30.0, models=("rigid_trim_attitude",))
+    for key in ("qc/2V", "Alpha", "CLtot"):
+        assert left.listing.values[key] == pytest.approx(right.listing.values[key], rel=1e-9)
+    for key in ("r'b/2V", "pb/2V", "rb/2V"):
+        assert left.listing.values[key] == pytest.approx(-right.listing.values[key], rel=1e-9)
+    assert left.listing.deflections["aileron"] == pytest.approx(-right.listing.deflections["aileron"], rel=1e-6)
+    assert left.listing.deflections["elevator"] == pytest.approx(right.listing.deflections["elevator"], rel=1e-9)
+    result = import_geometry(left, mass)
+    assert result.document["condition"]["bank"] == -30.0
+    assert result.avl_agreement is not None and result.avl_agreement < 1e-9
+    ours_left = np.sort_complex(dynamic_eigenvalues(result.document))
+    ours_right = np.sort_complex(dynamic_eigenvalues(import_geometry(right, mass).document))
+    np.testing.assert_allclose(ours_left, ours_right, rtol=1e-9)
+    assert not [w for w in result.warnings if "bank" in w]
+
+
+def test_a_trim_that_is_not_the_turn_asked_is_refused(sessions):
+    """The rates AVL trimmed are checked against the level turn of the document (here: a bank it never saw)."""
+    import dataclasses
+
+    run, mass = sessions("vanilla", 30.0)
+    values = dict(run.listing.values)
+    values["r'b/2V"] *= 1.001
+    wrong = dataclasses.replace(run, listing=dataclasses.replace(run.listing, values=values))
+    with pytest.raises(InputError, match="AVL trimmed the rates p', q, r'"):
+        import_geometry(wrong, mass)
+
+
+@pytest.mark.parametrize("option, value", [("--airspeed", "inf"), ("--gravity", "nan"), ("--density", "1e999"),
+                                           ("--cl", "inf"), ("--bank", "nan")])
+def test_non_finite_options_are_refused_before_avl_runs(option, value):
+    folder = INPUTS / "plane"
+    args = ["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass")]
+    if option != "--cl":
+        args += ["--cl", "0.5"] if option != "--airspeed" else []
+    r = CliRunner().invoke(app, [*args, option, value])
+    assert r.exit_code == 2
+    assert f"{option} {value!r}: expected a finite number" in r.output or f"{option} {value}" in r.output
+
+
+@pytest.mark.parametrize("line, bad", [("rho = 0.002378", "rho = 0"), ("rho = 0.002378", "rho = -0.002378"),
+                                       ("g   = 32.18", "g = 0")])
+def test_mass_file_g_and_rho_must_be_positive(tmp_path, line, bad):
+    text = (INPUTS / "plane" / "plane.mass").read_text()
+    assert line in text
+    path = tmp_path / "plane.mass"
+    path.write_text(text.replace(line, bad))
+    with pytest.raises(InputError, match="expected a finite number > 0"):
+        parse_mass(path.read_text(), "plane.mass")
+
+
+def test_a_hung_avl_is_stopped(monkeypatch):
+    monkeypatch.setattr(avl_geometry, "SESSION", ("-c", "import time; time.sleep(60)"))
+    folder = INPUTS / "plane"
+    mass = parse_mass((folder / "plane.mass").read_text(), "plane.mass")
+    with pytest.raises(InputError, match=r"AVL did not finish in 0.5 s"):
+        run_avl(str(folder / "plane.avl"), str(folder / "plane.mass"), mass, cl=0.5, timeout=0.5)
+
+
+def test_non_utf8_avl_output_is_no_traceback(tmp_path):
+    """AVL echoes the line it cannot read: a Latin-1 byte in it must not break the parent's decoding."""
+    text = (INPUTS / "plane" / "plane.avl").read_bytes()
+    assert b"12.0     1.0     15.0" in text
+    (tmp_path / "de.avl").write_bytes(text.replace(b"12.0     1.0     15.0", b"12.0 1.0 Spannweite_f\xfcnf"))
+    shutil.copy(INPUTS / "plane" / "plane.mass", tmp_path / "plane.mass")
+    r = _cli(["import", "avl", "de.avl", "--mass", "plane.mass", "--cl", "0.5"], cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_output_over_an_airfoil_file_is_refused(tmp_path):
+    for name in ("supra.avl", "supra.mass", "ag40d.dat", "ag41d.dat", "ag42d.dat", "ag43d.dat", "fuseSupra.dat"):
+        shutil.copy(INPUTS / "supra" / name, tmp_path / name)
+    before = (tmp_path / "ag40d.dat").read_bytes()
+    r = _cli(["import", "avl", "supra.avl", "--mass", "supra.mass", "--cl", "0.5", "-o", "ag40d.dat"], cwd=tmp_path)
+    assert r.returncode == 2 and "ag40d.dat" in r.stderr
+    assert (tmp_path / "ag40d.dat").read_bytes() == before
+
+
+def test_modules_in_the_current_directory_do_not_shadow_the_child(tmp_path):
+    (tmp_path / "json.py").write_text("raise SystemExit('shadowed')\n")
+    (tmp_path / "optvl.py").write_text("raise SystemExit('shadowed')\n")
+    folder = INPUTS / "plane"
+    sdt = Path(sys.executable).with_name("sdt")  # the installed command: no current directory on its path
+    r = subprocess.run([str(sdt), "import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass"),
+                        "--cl", "0.5"], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Checked:" in r.stdout
+
+
+def test_airfoil_names_with_spaces_and_long_paths(tmp_path):
+    """AVL reads the whole line as the file name, and truncates names at 256 characters: sdt passes short ones."""
+    deep = tmp_path / ("d" * 120) / ("e" * 120)
+    deep.mkdir(parents=True)
+    text = (INPUTS / "supra" / "supra.avl").read_text().replace("ag40d.dat", "ag 40d.dat")
+    (deep / "supra.avl").write_text(text)
+    for name in ("supra.mass", "ag41d.dat", "ag42d.dat", "ag43d.dat", "fuseSupra.dat"):
+        shutil.copy(INPUTS / "supra" / name, deep / name)
+    shutil.copy(INPUTS / "supra" / "ag40d.dat", deep / "ag 40d.dat")
+    assert missing_files(str(deep / "supra.avl")) == []
+    r = _cli(["import", "avl", str(deep / "supra.avl"), "--mass", str(deep / "supra.mass"), "--cl", "0.5"])
+    assert r.returncode == 0, r.stderr
+    assert len(str(deep / "supra.avl")) > 256
+
+
+def test_one_message_per_missing_file(tmp_path):
+    shutil.copy(INPUTS / "b737" / "b737.avl", tmp_path / "b737.avl")
+    problems = missing_files(str(tmp_path / "b737.avl"))
+    assert [p.value for p in problems] == ["a1.dat"]
+    assert problems[0].key.startswith("lines ")
+
+
+def test_supersonic_mach_of_the_geometry_is_named(tmp_path):
+    text = (INPUTS / "plane" / "plane.avl").read_text()
+    lines = text.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith(("#", "!"))) + 1
+    while not lines[k].strip() or lines[k].lstrip().startswith(("#", "!")):
+        k += 1
+    lines[k] = "1.5"  # the Mach line follows the title
+    (tmp_path / "fast.avl").write_text("\n".join(lines) + "\n")
+    shutil.copy(INPUTS / "plane" / "plane.mass", tmp_path / "plane.mass")
+    r = _cli(["import", "avl", "fast.avl", "--mass", "plane.mass", "--cl", "0.5"], cwd=tmp_path)
+    assert r.returncode == 2
+    assert "fast.avl: Mach = '1.5': expected a subsonic Mach number" in r.stderr and "--mach" in r.stderr
+    r = _cli(["import", "avl", "fast.avl", "--mass", "plane.mass", "--cl", "0.5", "--mach", "0.3"], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+
+
+def test_eigenvalues_avl_omits_are_accounted_for():
+    """AVL's mode analysis leaves out near-zero roots: the check pairs the rest, and says what it left."""
+    from sdtcli.avl_geometry import compare
+
+    ours = np.array([-20.0, -1 + 2j, -1 - 2j, -0.5 + 1j, -0.5 - 1j, -3.0, -1.8e-4, -0.7])
+    theirs = np.delete(ours, 6) * (1 + 1e-14)
+    agreement, left = compare(ours, theirs)
+    assert agreement < 1e-13 and left.tolist() == [-1.8e-4]
+    agreement, left = compare(ours, np.delete(ours, 0))  # a large root missing: no agreement
+    assert agreement == float("inf")

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError, Problem
+from .errors import InputError, Problem, Verbatim
 
 DEG = 180.0 / math.pi  # AVL's control variables are degrees (gain 1): per degree -> per radian
 UNDEFINED = -1.0e30  # the machine-readable listing's "cannot be computed"
@@ -38,6 +38,7 @@ LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "km": 1000.0, "ft": 0.3048, "
 MASS_UNITS = {"kg": 1.0, "g": 0.001, "slug": 14.593902937206364, "lb": 0.45359237, "lbm": 0.45359237}
 TIME_UNITS = {"s": 1.0, "sec": 1.0}
 SLUG_FT2 = 14.593902937206364 * 0.3048**2
+MAX_PROBLEMS = 10  # per input file: beyond that the file is not what it should be, and more lines add nothing
 
 
 # ---------------------------------------------------------------- listings
@@ -376,6 +377,9 @@ def parse_mass(text: str, source: str) -> MassData:
                     continue
                 units[name] = (value, unit)
             elif name in ("g", "rho"):
+                if not (math.isfinite(value) and value > 0):
+                    problems.append(Problem(source, f"{where}: {name}", rest, "a finite number > 0"))
+                    continue
                 consts[name] = value
             else:
                 problems.append(Problem(source, f"{where}: {name}", rest,
@@ -401,8 +405,11 @@ def parse_mass(text: str, source: str) -> MassData:
         if name not in units:
             problems.append(Problem(source, name, "(missing)",
                                     f"a line '{name} = VALUE UNIT' (AVL's default unit is not a named unit)"))
-    if not rows:
+    if not rows and not any(p.key.startswith("line") and p.expected.startswith("mass x y z") for p in problems):
         problems.append(Problem(source, "", "(no data lines)", "at least one line mass x y z Ixx Iyy Izz"))
+    if len(problems) > MAX_PROBLEMS:  # not a mass file at all (a geometry given as --mass): the first few say so
+        problems = problems[:MAX_PROBLEMS] + [Problem(source, "", Verbatim(
+            f"{len(problems) - MAX_PROBLEMS} more lines like these"), "an AVL mass file")]
     if problems:
         raise InputError(problems)
     lval, lname = units["Lunit"]
@@ -900,7 +907,8 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
 
     lines = [f"Imported from AVL by sdt import avl{sources_note}.",
              "Sources: " + (sources or "; ".join(src(x) for x in listings)) + f"; mass {mass.source} "
-             f"(Lunit = {mass.lunit:g} m, units {'/'.join(mass.unit_names)}, {mass.items} items).",
+             f"(Lunit = {mass.lunit:g} m, units {'/'.join(mass.unit_names)}, {mass.items} "
+             f"item{'s' if mass.items != 1 else ''}).",
              f"AVL run case: {main.run_case or '(not named)'}; configuration: {main.configuration or '(none)'}; "
              f"alpha = {alpha_deg:.9g} deg, CL = {CL:.9g}, CD = {CD:.9g}, Mach = {main.get('Mach') or 0:g}.",
              *([f"{trim}."] if trim else []),
@@ -913,7 +921,8 @@ def import_listings(listings: list[Listing], mass: MassData, *, airspeed: float 
              f"Derivatives: {derivation}.",
              "Inertias: the mass file's tensor about its CG in geometry axes, turned to x forward, z down "
              "(Ixy, Iyz change sign) and rotated by alpha into the stability axes.",
-             "Controls: AVL's derivatives per degree (gain 1) times 180/pi, per radian; signs are AVL's "
+             "Controls: AVL's derivatives per degree of its control variable (the surface deflects gain times "
+             "that, the .avl file's CONTROL gain) times 180/pi, per radian; signs are AVL's "
              "(positive deflection as the .avl file defines it)."]
     for sdt_name, name in chosen.items():
         lines.append(f"  {sdt_name} = AVL control '{name}'" if name else f"  {sdt_name}: no AVL control (none given)")

@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import os
+import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -28,6 +31,7 @@ from .errors import InputError, Problem, Verbatim
 
 MODELS = ("rigid_trim_attitude", "apparent_mass_trim_attitude", "as_normally_run")
 SESSION = ("-m", "sdtcli.avl_session")  # the child's arguments after the interpreter
+TIMEOUT = 600.0  # s: the 737's 1505 vortices take 2 s; AVL iterating for ever on a NaN is stopped
 
 
 @dataclass(frozen=True)
@@ -76,14 +80,15 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
             airspeed: float | None = None, bank: float = 0.0, density: float | None = None,
             gravity: float | None = None, mach: float | None = None, aileron: str | None = None,
             elevator: str | None = None, rudder: str | None = None,
-            models: tuple[str, ...] = ("rigid_trim_attitude",)) -> AvlRun:
+            models: tuple[str, ...] = ("rigid_trim_attitude",), timeout: float = TIMEOUT) -> AvlRun:
     """Trim ``geometry`` with ``mass_path`` in AVL (C1) and collect the session (see :class:`AvlRun`).
 
     Exactly one of ``cl`` (lift coefficient) and ``airspeed`` (m/s, or ft/s
     for a ft/slug mass file); ``bank`` deg; ``density``, ``gravity`` in the
     same units (default: the mass file's rho and g); ``mach`` (default: the
     geometry file's); ``models``: which of :data:`MODELS` AVL's eigenvalues
-    are wanted for (each costs one AVL mode analysis).  AVL runs in the geometry file's directory, where its
+    are wanted for (each costs one AVL mode analysis); ``timeout`` s for the
+    whole session.  AVL runs in the geometry file's directory, where its
     airfoil and body files are looked up.  Raises InputError naming the
     input for what AVL cannot read or trim.
     """
@@ -99,7 +104,7 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
         raise InputError(missing)
     factors = _to_avl(mass)
     request = {
-        "geometry": os.path.abspath(geometry), "geometry_name": geometry, "mass": os.path.abspath(mass_path),
+        "geometry": os.path.abspath(geometry), "geometry_name": geometry,
         "directory": os.path.dirname(os.path.abspath(geometry)),
         "cl": cl, "airspeed": None if airspeed is None else airspeed * factors["airspeed"],
         "bank": bank, "mach": mach,
@@ -108,21 +113,44 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
         "map": {"aileron": aileron, "elevator": elevator, "rudder": rudder},
         "models": list(models),
     }
+    # -P: the child must not import modules from the user's current directory (a json.py there)
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    # the child's temporary files live here; removed by us, also when we are interrupted (the child
-    # is then killed by subprocess.run and cannot clean up)
-    with tempfile.TemporaryDirectory(prefix="sdt-optvl-") as private:
-        process = subprocess.run([sys.executable, *SESSION], input=json.dumps({**request, "private": private}),
-                                 capture_output=True, text=True, env=env, check=False)
-    messages = process.stderr
+    tmp = tempfile.gettempdir()
+    try:
+        # the child's temporary files live here; removed by us, also when we are interrupted (the
+        # child is then killed by subprocess.run and cannot clean up)
+        with tempfile.TemporaryDirectory(prefix="sdt-optvl-") as private:
+            # AVL truncates file names at 256 characters: the mass file goes in by a short name
+            short_mass = os.path.join(private, "input.mass")
+            shutil.copyfile(mass_path, short_mass)
+            process = subprocess.run([sys.executable, "-P", *SESSION],
+                                     input=json.dumps({**request, "mass": short_mass, "private": private}).encode(),
+                                     capture_output=True, env=env, check=False, cwd=private, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise InputError([Problem(geometry, "", Verbatim(f"AVL did not finish in {timeout:g} s"),
+                                  "a geometry and condition AVL can solve (a NaN or an absurd value in the "
+                                  "geometry makes AVL iterate for ever)")]) from None
+    except OSError as exc:
+        raise InputError([Problem("TMPDIR", "", tmp, f"a writable temporary directory for optvl's library copy "
+                                  f"({exc.strerror or exc}); set TMPDIR")]) from None
+    messages = process.stderr.decode("utf-8", errors="replace")
     try:
         answer = json.loads(process.stdout)
     except ValueError:
         answer = None
     if not isinstance(answer, dict) or not ({"ok", "error"} & set(answer)):
         said = _last_lines(messages)
-        raise InputError([Problem(geometry, "", Verbatim(f"AVL stopped (exit status {process.returncode})"
-                                                         + (f"; it said: {said}" if said else "")),
+        if "failed to map segment" in messages or "cannot open shared object" in messages:
+            raise InputError([Problem("TMPDIR", "", tmp, "a temporary directory from which a library can be "
+                                      "loaded (optvl copies AVL's library there: not a noexec mount); set TMPDIR"
+                                      + (f" (it said: {said})" if said else ""))])
+        if process.returncode < 0:
+            name = signal.Signals(-process.returncode).name if -process.returncode in signal.valid_signals() \
+                else str(-process.returncode)
+            happened = f"AVL was killed by {name}" + (" (AVL's Fortran crashed)" if name == "SIGSEGV" else "")
+        else:
+            happened = f"AVL stopped (exit status {process.returncode})"
+        raise InputError([Problem(geometry, "", Verbatim(happened + (f"; it said: {said}" if said else "")),
                                   "an AVL geometry and mass file AVL can load and trim")])
     if "error" in answer:
         where, key, value, expected = answer["error"]
@@ -142,34 +170,50 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
                   tuple(ok["attitude_deg"]), eigen, ok["map"], ok["parameters"], messages, request)
 
 
-def missing_files(geometry: str) -> list[Problem]:
-    """The airfoil and body files (AFILE, BFILE) the geometry names that do not exist.
+def referenced_files(geometry: str) -> list[tuple[int, str, str]]:
+    """(line, AFILE or BFILE, path) of every airfoil and body file the geometry names.
 
-    AVL looks them up from its working directory, which sdt makes the
-    geometry file's folder; a missing one makes AVL stop with a misleading
-    "array overflow", so they are checked first.
+    AVL reads a keyword by its first four letters and the file name from the
+    next line (all of it: a name may hold spaces); paths are relative to
+    AVL's working directory, which sdt makes the geometry file's folder.
     """
     folder = os.path.dirname(os.path.abspath(geometry))
-    with open(geometry, encoding="utf-8", errors="replace") as f:
-        lines = f.read().splitlines()
-    problems = []
+    with open(geometry, "rb") as f:
+        lines = f.read().decode("utf-8", errors="replace").splitlines()
+    found = []
     expect_file = None
     for number, raw in enumerate(lines, 1):
         text = raw.split("!", 1)[0].split("#", 1)[0].strip()
         if not text:
             continue
         if expect_file is not None:
-            name = text.split()[0]
-            if not os.path.isfile(os.path.join(folder, name)):
-                problems.append(Problem(geometry, f"line {number}: {expect_file}", name,
-                                        f"an existing file; AVL looks it up from {folder} (the geometry file's "
-                                        "folder, sdt's working directory for AVL)"))
+            found.append((number, expect_file, os.path.join(folder, text)))
             expect_file = None
             continue
         keyword = text.split()[0].upper()[:4]
-        if keyword in ("AFIL", "BFIL"):  # AVL reads keywords by their first four letters
+        if keyword in ("AFIL", "BFIL"):
             expect_file = keyword + "E"
-    return problems
+    return found
+
+
+def missing_files(geometry: str) -> list[Problem]:
+    """The airfoil and body files (AFILE, BFILE) the geometry names that do not exist, one problem per file.
+
+    A missing one makes AVL stop with a misleading "array overflow", so they
+    are checked before AVL sees them.
+    """
+    folder = os.path.dirname(os.path.abspath(geometry))
+    where: dict[str, list[int]] = {}
+    kinds: dict[str, str] = {}
+    for number, kind, path in referenced_files(geometry):
+        if not os.path.isfile(path):
+            where.setdefault(path, []).append(number)
+            kinds[path] = kind
+    return [Problem(geometry, f"line{'s' if len(lines) > 1 else ''} {', '.join(map(str, lines))}: {kinds[path]}",
+                    os.path.relpath(path, folder),
+                    f"an existing file; AVL looks it up from {folder} (the geometry file's folder, sdt's working "
+                    "directory for AVL)")
+            for path, lines in where.items()]
 
 
 def _last_lines(text: str, n: int = 3) -> str:
@@ -200,7 +244,7 @@ def import_geometry(run: AvlRun, mass: MassData, *, density: float | None = None
                    f"'{run.listing.configuration}')",
         "derivation": "AVL's exact body-axis derivatives at the trim (the content of a .sb listing, unrounded), "
                       "rotated by alpha into stability axes",
-        "trim": _trim_line(run),
+        "trim": _trim_line(run, mass),
         "model": APPARENT_MODEL if apparent_mass else None,
     }
     result = import_listings([run.listing], mass, **common)
@@ -211,23 +255,29 @@ def import_geometry(run: AvlRun, mass: MassData, *, density: float | None = None
         raise InputError([Problem(mass.source, "units", Verbatim(
             f"AVL trimmed at V = {V_avl:.9g} in its units, sdt computes {V * factors['airspeed']:.9g}"),
             "consistent Lunit, Munit, Tunit, g and rho (please report this with the files)")])
+    _require_the_turn_asked(run, result.document)
     ours = dynamic_eigenvalues(result.document)
-    agreement = relative_difference(ours, run.eigenvalues["rigid_trim_attitude"])
-    checked = (f"Checked: sdt's eigenvalues of the rigid-body file equal AVL's own (rigid body at the trim "
-               f"attitude, same session) to {agreement:.2g} relative.")
-    warnings = []
+    agreement, unmatched = compare(ours, run.eigenvalues["rigid_trim_attitude"])
     if not agreement < AGREEMENT:
-        warnings.append(f"sdt's eigenvalues of the file written differ from AVL's own (same model: rigid "
-                        f"body, trim attitude) by {agreement:.3g} relative; expected below {AGREEMENT:g}. "
-                        "Please report this with the geometry and mass files")
+        raise InputError([Problem(run.listing.source, "", Verbatim(
+            f"sdt's eigenvalues of the imported file differ from AVL's own in the same session (same model: "
+            f"rigid body, trim attitude) by {agreement:.3g} relative"),
+            f"agreement below {AGREEMENT:g} (sdt's self-check; nothing was written). Please report this with "
+            "the geometry and mass files")])
+    checked = (f"Checked: sdt's eigenvalues of the rigid-body file equal AVL's own (rigid body at the trim "
+               f"attitude, same session) to {agreement:.2g} relative"
+               + (f"; AVL omits near-zero roots, here sdt's {', '.join(f'{z:.3g}' for z in unmatched)}"
+                  if len(unmatched) else "") + ".")
+    warnings: list[str] = []
     if apparent_mass:
         document, notes = _with_apparent_mass(result.document, run, mass)
         result.document = document
         result.header += "\n" + "\n".join(notes)
         if "apparent_mass_trim_attitude" in run.eigenvalues:
-            left = relative_difference(dynamic_eigenvalues(document), run.eigenvalues["apparent_mass_trim_attitude"])
-            checked += (f"\nAVL's own with its apparent mass (trim attitude) differs from this file by {left:.2g} "
-                        "relative, all of it AVL's gravity on the apparent mass (docs/avl.md).")
+            left, _ = compare(dynamic_eigenvalues(document), run.eigenvalues["apparent_mass_trim_attitude"])
+            if math.isfinite(left):
+                checked += (f"\nAVL's own with its apparent mass (trim attitude) differs from this file by "
+                            f"{left:.2g} relative, all of it AVL's gravity on the apparent mass (docs/avl.md).")
     result.avl_agreement = agreement
     result.warnings.extend(warnings)
     result.header += "\n" + checked
@@ -236,8 +286,6 @@ def import_geometry(run: AvlRun, mass: MassData, *, density: float | None = None
 
 def _with_apparent_mass(document: dict, run: AvlRun, mass: MassData) -> tuple[dict, list[str]]:
     """The document plus AVL's apparent mass (:func:`sdtcli.avl_apparent.apparent_mass_terms`), and its notes."""
-    import math
-
     from .aircraft_file import flight_condition, parse_aircraft
     from .avl_apparent import apparent_mass_terms
     from .trim import equilibrium
@@ -287,30 +335,76 @@ def dynamic_eigenvalues(document: dict) -> np.ndarray:
     return np.linalg.eigvals(A[np.ix_(_DYNAMIC, _DYNAMIC)])
 
 
-def paired(ours: np.ndarray, theirs: np.ndarray) -> list[tuple[complex, complex]]:
-    """(AVL's, sdt's) eigenvalue pairs: the assignment with the least total relative difference."""
+def _require_the_turn_asked(run: AvlRun, document: dict) -> None:
+    """AVL's trimmed rates must be the level turn's at the document's V, g and bank (or zero wings level).
+
+    q = Omega sin(phi), r' = Omega cos(phi) in stability axes, Omega = g tan(phi) / V.
+    """
+    cond, ref, v = document["condition"], document["reference"], run.listing.values
+    V, g, phi = cond["airspeed"], cond["gravity"], math.radians(cond["bank"])
+    omega = g * math.tan(phi) / V
+    want = np.array([0.0, omega * math.sin(phi), omega * math.cos(phi)])
+    got = np.array([v["p'b/2V"] * 2 * V / ref["span"], v["qc/2V"] * 2 * V / ref["chord"],
+                    v["r'b/2V"] * 2 * V / ref["span"]])
+    scale = max(abs(omega), g / V)
+    if not np.all(np.abs(got - want) <= 1e-6 * scale):
+        raise InputError([Problem(run.listing.source, "", Verbatim(
+            f"AVL trimmed the rates p', q, r' = {', '.join(f'{x:.6g}' for x in got)} rad/s"),
+            f"those of the level turn at bank {cond['bank']:g} deg ({', '.join(f'{x:.6g}' for x in want)}); "
+            "nothing was written. Please report this with the geometry and mass files")])
+
+
+def compare(ours: np.ndarray, theirs: np.ndarray) -> tuple[float, np.ndarray]:
+    """(max relative difference over AVL's eigenvalues, sdt's eigenvalues AVL does not list).
+
+    AVL's mode analysis omits near-zero roots (a neutral spiral): sdt's left
+    over after pairing must be below 1e-3 of the largest, else the result is inf.
+    """
+    ours, theirs = np.asarray(ours), np.asarray(theirs)
+    if not len(theirs) or len(theirs) > len(ours):
+        return float("inf"), ours[:0]
+    rows, cols = _assignment(ours, theirs)
+    left = np.delete(ours, cols)
+    if len(left) and not np.all(np.abs(left) < 1e-3 * np.max(np.abs(ours))):
+        return float("inf"), left
+    worst = float(np.max(np.abs(theirs[rows] - ours[cols]) / np.maximum(np.abs(theirs[rows]), 1e-300)))
+    return (worst if math.isfinite(worst) else float("inf")), left
+
+
+def _assignment(ours: np.ndarray, theirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (AVL's, sdt's) pairing each of AVL's eigenvalues with one of sdt's, least total relative difference."""
     from scipy.optimize import linear_sum_assignment
 
-    theirs, ours = np.asarray(theirs), np.asarray(ours)
     cost = np.abs(theirs[:, None] - ours[None, :]) / np.maximum(np.abs(theirs), 1e-300)[:, None]
-    rows, cols = linear_sum_assignment(cost)
+    if not np.all(np.isfinite(cost)):
+        cost = np.where(np.isfinite(cost), cost, 1e300)
+    return linear_sum_assignment(cost)
+
+
+def paired(ours: np.ndarray, theirs: np.ndarray) -> list[tuple[complex, complex]]:
+    """(AVL's, sdt's) eigenvalue pairs: the assignment with the least total relative difference."""
+    theirs, ours = np.asarray(theirs), np.asarray(ours)
+    rows, cols = _assignment(ours, theirs)
     return [(complex(theirs[i]), complex(ours[j])) for i, j in zip(rows, cols)]
 
 
 def relative_difference(ours: np.ndarray, theirs: np.ndarray) -> float:
-    """max over AVL's eigenvalues of |sdt's - AVL's| / |AVL's|, eigenvalues paired one to one (:func:`paired`)."""
-    if len(ours) != len(theirs) or not len(theirs):
-        return float("inf")
-    return max(abs(a - b) / max(abs(a), 1e-300) for a, b in paired(ours, theirs))
+    """max over AVL's eigenvalues of |sdt's - AVL's| / |AVL's|, paired one to one (:func:`compare`)."""
+    return compare(ours, theirs)[0]
 
 
-def _trim_line(run: AvlRun) -> str:
+def _trim_line(run: AvlRun, mass: MassData) -> str:
     p = run.parameters
     request = run.request
-    given = f"CL = {request['cl']:g}" if request.get("cl") is not None else f"V = {request['airspeed']:g}"
-    phi, theta, psi = run.attitude_deg
-    return (f"AVL C1 trim at {given}, bank {request.get('bank') or 0:g} deg"
+    lname, _mname, tname = mass.unit_names
+    given = f"CL = {request['cl']:g}" if request.get("cl") is not None else "V given"
+    phi, theta, psi = (x + 0.0 for x in run.attitude_deg)  # + 0.0: no "-0"
+    sources = (f"rho {'--density' if request.get('density') is not None else 'from ' + mass.source}, "
+               f"g {'--gravity' if request.get('gravity') is not None else 'from ' + mass.source}")
+    return (f"AVL C1 trim at {given}, bank {(request.get('bank') or 0) + 0.0:g} deg"
             + (f", Mach {request['mach']:g}" if request.get("mach") is not None else "")
-            + f": V = {p.get('velocity', float('nan')):.9g}, load factor {p.get('load fac.', float('nan')):.6g}; "
-            "trimmed " + (", ".join(f"{k} ({v})" for k, v in run.map.items() if v) or "nothing but alpha")
-            + f"; body Euler angles phi, theta, psi = {phi:.6g}, {theta:.6g}, {psi:.6g} deg")
+            + f" ({sources}): V = {p.get('velocity', float('nan')):.9g} {lname}/{tname}, load factor "
+            f"{p.get('load fac.', float('nan')):.6g}; trimmed "
+            + (", ".join(f"{k} ({v})" for k, v in run.map.items() if v) or "nothing but alpha")
+            + f"; body Euler angles phi, theta, psi = {phi:.6g}, {theta:.6g}, {psi:.6g} deg. Moment reference: "
+            "the mass file's CG (AVL moves Xref, Yref, Zref there when it loads a mass file)")

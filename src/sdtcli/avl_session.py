@@ -82,7 +82,8 @@ def run(request: dict) -> dict:
     os.chdir(request.get("directory") or os.path.dirname(geometry) or ".")
     from optvl import OVLSolver
 
-    solver = OVLSolver(geo_file=geometry, mass_file=mass)
+    # the geometry by its name in its folder: AVL truncates file names at 256 characters
+    solver = OVLSolver(geo_file=os.path.basename(geometry), mass_file=mass)
     if solver.get_num_surfaces() < 1:
         raise SessionError(request["geometry_name"], "", "(no surface read)",
                            "an AVL geometry file AVL can read")
@@ -93,23 +94,42 @@ def run(request: dict) -> dict:
                            f"{reference['Sref']:g}, {reference['Cref']:g}, {reference['Bref']:g}", "values > 0")
     if request.get("mach") is not None:
         solver.set_parameter("Mach", float(request["mach"]))
+    mach = float(solver.get_avl_fort_arr("CASE_R", "MACH0"))
+    if not 0 <= mach < 1:
+        raise SessionError(request["geometry_name"], "Mach", f"{mach:g}",
+                           "a subsonic Mach number (AVL's Prandtl-Glauert correction): give --mach")
     if request.get("density") is not None:
         solver.set_trim_condition("dens", float(request["density"]))
     if request.get("gravity") is not None:
         solver.set_trim_condition("G", float(request["gravity"]))
-    # the bank first: AVL's C1 recomputes V from CL when the bank changes, so CL or V is set last
-    solver.set_trim_condition("bankAng", float(request.get("bank") or 0.0))
+    # the bank first: AVL's C1 recomputes V from CL when the bank changes, so CL or V is set last.
+    # C1 trims right turns only (its turn radius V^2 cos(phi) / (g sin(phi)) must be > 0): a left
+    # turn is trimmed as the right one with the roll and yaw rates reversed
+    bank = float(request.get("bank") or 0.0)
+    solver.set_trim_condition("bankAng", abs(bank))
     if request.get("cl") is not None:
         solver.set_trim_condition("CL", float(request["cl"]))
     else:
         solver.set_trim_condition("velocity", float(request["airspeed"]))
+    if bank < 0:
+        conval = solver.get_avl_fort_arr("CASE_R", "CONVAL")
+        for which in ("roll rate", "yaw rate"):
+            k = solver.conval_idx_dict[which]
+            solver.set_avl_fort_arr("CASE_R", "CONVAL", -float(conval[0][k]), (0, k))
     chosen: dict[str, str | None] = {}
     for role, given in request["map"].items():  # role: aileron, elevator, rudder
-        if given is not None and given not in names:
+        wanted = given if given is not None else role
+        exact = [n for n in names if n == wanted]
+        folded = [n for n in names if n.lower() == wanted.lower()]
+        match = exact or folded
+        if len(match) > 1:
+            raise SessionError(f"--{role}" if given is not None else request["geometry_name"], "", wanted,
+                               f"one control of that name ({', '.join(match)} differ only in case): name it "
+                               f"with --{role}")
+        if given is not None and not match:
             raise SessionError(f"--{role}", "", given,
                                "one of the geometry's controls: " + (", ".join(names) or "(it has none)"))
-        match = [n for n in names if n.lower() == role]
-        chosen[role] = given if given is not None else (match[0] if match else None)
+        chosen[role] = match[0] if match else None
     picked = [n for n in chosen.values() if n]
     if len(set(picked)) != len(picked):
         raise SessionError("--aileron/--elevator/--rudder", "", ", ".join(picked),
@@ -132,13 +152,14 @@ def run(request: dict) -> dict:
     bad = {k: v for k, v in residuals.items() if not abs(v) < TRIM_TOLERANCE}
     if bad or not math.isfinite(alpha) or abs(alpha) >= 90:
         deflections = solver.get_control_deflections()
-        raise SessionError(request["geometry_name"], "trim",
-                           ", ".join(f"{k} = {v:.3g}" for k, v in bad.items()) or f"alpha {alpha:.4g} deg",
-                           "a condition AVL can trim (C1: alpha to CL, elevator to Cm = 0, aileron to Cl = 0, "
-                           "rudder to Cn = 0); AVL ended at alpha " + f"{alpha:.4g} deg, "
+        raise SessionError(request["geometry_name"], "", "AVL's trim did not converge",
+                           "a condition AVL can trim (C1: alpha to CL, elevator to Cm = 0, aileron to Cl' = 0, "
+                           "rudder to Cn' = 0); it ended with "
+                           + ", ".join(f"{k} = {v:.3g}" for k, v in bad.items())
+                           + f", alpha {alpha:.4g} deg, "
                            + ", ".join(f"{k} {v:.4g} deg" for k, v in deflections.items())
-                           + "; try another --cl/--airspeed")
-
+                           + ". Try another --cl/--airspeed, or check that each of --aileron/--elevator/--rudder "
+                             "names a control that makes that moment")
     b, c = float(reference["Bref"]), float(reference["Cref"])
     a = math.radians(alpha)
     w = np.array(solver.get_avl_fort_arr("CASE_R", "WROT"), dtype=float)
@@ -166,6 +187,14 @@ def run(request: dict) -> dict:
         for k, name in enumerate(names):
             control_derivatives.append([row, name, float(column[k])])
 
+    numbers = dict(values, **{f"d{row}/d{name}": v for row, name, v in control_derivatives})
+    nonfinite = sorted(k for k, v in numbers.items() if not math.isfinite(v))
+    if nonfinite:
+        raise SessionError(request["geometry_name"], "", "AVL's solution is not a number",
+                           "a geometry AVL can solve; not finite: " + ", ".join(nonfinite[:8])
+                           + (f" and {len(nonfinite) - 8} more" if len(nonfinite) > 8 else ""))
+
+    solver.set_parameter("bank", bank)  # AVL's own attitude for its mode analysis: the signed bank
     parameters = {key: float(solver.get_parameter(key)) for key in
                   ("velocity", "density", "grav.acc.", "mass", "bank", "load fac.", "Ixx", "Iyy", "Izz",
                    "Ixy", "Iyz", "Izx", "X cg", "Y cg", "Z cg")
@@ -173,8 +202,7 @@ def run(request: dict) -> dict:
     amass = np.array(solver.get_avl_fort_arr("MASS_R", "AMASS"), dtype=float)
     ainer = np.array(solver.get_avl_fort_arr("MASS_R", "AINER"), dtype=float)
     saved = (amass.copy(), ainer.copy())
-    bank = math.radians(float(request.get("bank") or 0.0))
-    attitude = _body_euler(a, bank)
+    attitude = _body_euler(a, math.radians(bank))
     # name: (apparent mass, attitude); None is AVL's default attitude (elevation and heading 0)
     models: dict[str, tuple[bool, tuple[float, float, float] | None]] = {
         "rigid_trim_attitude": (False, attitude),
@@ -210,24 +238,42 @@ def _has_parameter(solver, key: str) -> bool:
 
 
 def _title(path: str) -> str:
-    """The geometry file's first non-comment line: AVL's configuration name."""
-    with open(path, encoding="utf-8", errors="replace") as f:
-        for line in f:
-            text = line.split("!", 1)[0].split("#", 1)[0].strip()
-            if text:
-                return text
+    """The geometry file's first non-comment line: AVL's configuration name (UTF-8, else Latin-1)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+    for line in text.splitlines():
+        line = line.split("!", 1)[0].split("#", 1)[0].strip()
+        if line:
+            return line
     return ""
+
+
+def _die_with_parent() -> None:
+    """Linux: be killed when the parent dies (SIGKILL leaves no chance to stop a hung AVL otherwise)."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
 
 
 def main() -> int:
     """Read the request, answer on the original stdout; AVL's own output goes to stderr."""
+    _die_with_parent()
     answer = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)  # AVL writes to fd 1: send it to the captured stderr
     request = json.load(sys.stdin)
     # optvl copies its library into a fresh package under the temporary directory and needs its
     # bundled libraries beside it: the parent's private directory (it removes it, even when this
     # process is killed) keeps that away from other sessions
-    private = request.get("private") or tempfile.mkdtemp(prefix="sdt-optvl-")
+    private = request["private"]
     tempfile.tempdir = private
     import optvl
 

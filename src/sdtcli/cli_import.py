@@ -60,12 +60,15 @@ def avl(
     derivatives, which are then estimated (one warning, and the file's header
     says so). The flight condition is level flight at the listing's CL.
     A geometry file (.avl) is run in AVL through optvl (pip install
-    'sdtcli[avl]'): trimmed at --cl or --airspeed (and --bank), with AVL's
+    'sdtcli\\[avl]'): trimmed at --cl or --airspeed (and --bank), with AVL's
     exact derivatives at that trim.
 
     Examples: sdt import avl b737.sb --mass b737.mass -o b737.toml;
     sdt import avl b737.avl --mass b737.mass --cl 0.544 --mach 0.7 --bank 30 | sdt modes -
     """
+    import math
+    import os
+    import shlex
     import sys
 
     from .aircraft_file import dumps_aircraft, parse_aircraft
@@ -74,13 +77,21 @@ def avl(
     from .output import check_distinct
 
     targets = _outputs(listings[0], output=output)
+    inputs = [*listings, mass]
+    for path in listings:
+        if path.lower().endswith(".avl") and os.path.isfile(path):
+            from .avl_geometry import referenced_files
+
+            inputs += [name for _line, _kind, name in referenced_files(path)]  # -o must not replace an airfoil
     try:
-        check_distinct([*listings, mass], [targets["output"]])
+        check_distinct(inputs, [targets["output"]])
     except InputError as exc:
         raise OptionError(list(exc.problems)) from None
     geometry = [p for p in listings if p.lower().endswith(".avl")]
     problems: list[Problem] = []
-    if geometry and len(listings) > 1:
+    if len(geometry) > 1:
+        problems.append(Problem(geometry[1], "", "a second geometry file", "one GEOMETRY.avl"))
+    elif geometry and len(listings) > 1:
         problems.append(Problem(listings[1] if geometry[0] == listings[0] else listings[0], "",
                                 "a listing beside a geometry file", "either listings (.st/.sb) or one GEOMETRY.avl"))
     if len(listings) > 2:
@@ -96,7 +107,9 @@ def avl(
         value = values[name]
         if value is None:
             continue
-        if name in ("airspeed", "density", "gravity", "cl") and not value > 0:
+        if not math.isfinite(value):
+            problems.append(Problem(f"--{name}", "", text, "a finite number"))
+        elif name in ("airspeed", "density", "gravity", "cl") and not value > 0:
             problems.append(Problem(f"--{name}", "", value, "a number > 0"))
         elif name == "mach" and not 0 <= value < 1:
             problems.append(Problem("--mach", "", value, "a subsonic Mach number, 0 <= M < 1 (AVL's "
@@ -136,7 +149,7 @@ def avl(
         problems.extend(exc.problems)
     if problems:
         raise InputError(problems)
-    note = " " + " ".join(sys.argv[3:]) if sys.argv[1:3] == ["import", "avl"] else ""
+    note = " " + shlex.join(sys.argv[3:]) if sys.argv[1:3] == ["import", "avl"] else ""
     if geometry:
         from .avl_geometry import import_geometry, run_avl
 
