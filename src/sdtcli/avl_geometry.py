@@ -67,11 +67,16 @@ def optvl_available() -> bool:
     return importlib.util.find_spec("optvl") is not None
 
 
+def _file_to_si(mass: MassData) -> tuple[float, float]:
+    """(m, kg) per length and mass unit of the file written: si, or english for a ft/slug mass file."""
+    english = mass.unit_names[0] == "ft" and mass.unit_names[1] == "slug"
+    return (0.3048, 14.593902937206364) if english else (1.0, 1.0)
+
+
 def _to_avl(mass: MassData) -> dict[str, float]:
-    """Factors from the written file's units (si, or english for a ft/slug mass file) to AVL's named units."""
+    """Factors from the written file's units to AVL's named units (the mass file's Lunit/Munit/Tunit names)."""
     lname, mname, tname = mass.unit_names
-    english = lname == "ft" and mname == "slug"
-    fl, fm = (0.3048, 14.593902937206364) if english else (1.0, 1.0)
+    fl, fm = _file_to_si(mass)
     L, M, T = LENGTH_UNITS[lname], MASS_UNITS[mname], TIME_UNITS[tname]
     return {"airspeed": fl / (L / T), "density": (fm / fl**3) / (M / L**3), "gravity": fl / (L / T**2)}
 
@@ -291,8 +296,7 @@ def _with_apparent_mass(document: dict, run: AvlRun, mass: MassData) -> tuple[di
     from .trim import equilibrium
 
     lname, mname, _ = mass.unit_names
-    english = lname == "ft" and mname == "slug"
-    fl, fm = (0.3048, 14.593902937206364) if english else (1.0, 1.0)
+    fl, fm = _file_to_si(mass)
     rho_avl = run.parameters["density"]  # AVL's named units: rho AMASS is then in the named mass unit
     Ma = rho_avl * run.apparent_mass * MASS_UNITS[mname] / fm
     Ia = rho_avl * run.apparent_inertia * MASS_UNITS[mname] * LENGTH_UNITS[lname] ** 2 / (fm * fl**2)
