@@ -178,9 +178,9 @@ def test_cli_writes_nothing_on_failure(tmp_path):
     folder = INPUTS / "plane"
     out = tmp_path / "plane.toml"
     out.write_text("keep me\n")
-    # 0.01 m/s needs a lift coefficient no alpha gives: AVL cannot trim
+    # CL 20 needs an alpha beyond 90 deg: AVL cannot trim
     r = _cli(["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass"),
-              "--airspeed", "0.01", "-o", str(out)])
+              "--cl", "20", "-o", str(out)])
     assert r.returncode == 2
     assert "plane.avl: AVL's trim did not converge: expected a condition AVL can trim" in r.stderr
     assert "it ended with Cm (by elevator) = " in r.stderr
@@ -518,3 +518,42 @@ def test_eigenvalues_avl_omits_are_accounted_for():
     assert agreement < 1e-13 and left.tolist() == [-1.8e-4]
     agreement, left = compare(ours, np.delete(ours, 0))  # a large root missing: no agreement
     assert agreement == float("inf")
+
+
+def test_recheck_regressions(tmp_path):
+    """Found re-checking the review's fixes: a geometry that is a directory, a mass file from a pipe, an
+    airfoil AVL cannot open (a name over AVL's 256 characters), an airfoil named in Latin-1, an absurd V."""
+    folder = INPUTS / "plane"
+    (tmp_path / "dir.avl").mkdir()
+    r = _cli(["import", "avl", str(tmp_path / "dir.avl"), "--mass", str(folder / "plane.mass"), "--cl", "0.5"])
+    assert r.returncode == 2 and "Is a directory: expected a readable file" in r.stderr and "Traceback" not in r.stderr
+
+    piped = subprocess.run(["bash", "-c", f'"{sys.executable}" -m sdtcli import avl "{folder / "plane.avl"}" '
+                                          f'--mass <(cat "{folder / "plane.mass"}") --cl 0.5'],
+                           capture_output=True, text=True)
+    assert piped.returncode == 0, piped.stderr
+    assert "Checked:" in piped.stdout
+
+    deep = tmp_path / ("d" * 150) / ("e" * 150)
+    deep.mkdir(parents=True)
+    for name in ("supra.mass", "ag40d.dat", "ag41d.dat", "ag42d.dat", "ag43d.dat", "fuseSupra.dat"):
+        shutil.copy(INPUTS / "supra" / name, deep / name)
+    text = (INPUTS / "supra" / "supra.avl").read_text()
+    (deep / "supra.avl").write_text(text.replace("\nag40d.dat", f"\n{deep / 'ag40d.dat'}"))
+    r = _cli(["import", "avl", "supra.avl", "--mass", "supra.mass", "--cl", "0.5"], cwd=deep)
+    assert r.returncode == 2 and r.stdout == ""
+    assert "AVL could not open a file the geometry names" in r.stderr
+
+    latin = tmp_path / "latin"
+    latin.mkdir()
+    for name in ("supra.mass", "ag41d.dat", "ag42d.dat", "ag43d.dat", "fuseSupra.dat"):
+        shutil.copy(INPUTS / "supra" / name, latin / name)
+    shutil.copy(INPUTS / "supra" / "ag40d.dat", os.fsdecode(bytes(latin) + b"/ag40\xfc.dat"))
+    (latin / "supra.avl").write_bytes((INPUTS / "supra" / "supra.avl").read_bytes().replace(b"ag40d.dat",
+                                                                                            b"ag40\xfc.dat"))
+    assert missing_files(str(latin / "supra.avl")) == []
+    r = _cli(["import", "avl", "supra.avl", "--mass", "supra.mass", "--cl", "0.5"], cwd=latin)
+    assert r.returncode == 0, r.stderr
+
+    r = _cli(["import", "avl", str(folder / "plane.avl"), "--mass", str(folder / "plane.mass"), "--airspeed", "1e30"])
+    assert r.returncode == 2 and "--airspeed: 1e+30: expected a speed at which the weight needs a lift" in r.stderr

@@ -365,7 +365,7 @@ def test_output_over_an_input_is_refused(tmp_path, aircraft, make):
         output.check_distinct([str(aircraft), "-"], [target, None])
     [problem] = err.value.problems
     assert problem.source == "--output"
-    assert problem.expected == f"a path other than the input aircraft file {str(aircraft)!r}"
+    assert problem.expected == f"a path other than the input file {str(aircraft)!r}"
     assert aircraft.read_text() == "[aircraft]\n"
 
 

@@ -17,7 +17,6 @@ import importlib.util
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -81,8 +80,8 @@ def _to_avl(mass: MassData) -> dict[str, float]:
     return {"airspeed": fl / (L / T), "density": (fm / fl**3) / (M / L**3), "gravity": fl / (L / T**2)}
 
 
-def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None = None,
-            airspeed: float | None = None, bank: float = 0.0, density: float | None = None,
+def run_avl(geometry: str, mass_path: str, mass: MassData, *, mass_text: str | None = None,
+            cl: float | None = None, airspeed: float | None = None, bank: float = 0.0, density: float | None = None,
             gravity: float | None = None, mach: float | None = None, aileron: str | None = None,
             elevator: str | None = None, rudder: str | None = None,
             models: tuple[str, ...] = ("rigid_trim_attitude",), timeout: float = TIMEOUT) -> AvlRun:
@@ -92,7 +91,8 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
     for a ft/slug mass file); ``bank`` deg; ``density``, ``gravity`` in the
     same units (default: the mass file's rho and g); ``mach`` (default: the
     geometry file's); ``models``: which of :data:`MODELS` AVL's eigenvalues
-    are wanted for (each costs one AVL mode analysis); ``timeout`` s for the
+    are wanted for (each costs one AVL mode analysis); ``mass_text``: the
+    mass file's text as already read (a pipe can be read once); ``timeout`` s for the
     whole session.  AVL runs in the geometry file's directory, where its
     airfoil and body files are looked up.  Raises InputError naming the
     input for what AVL cannot read or trim.
@@ -111,7 +111,7 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
     request = {
         "geometry": os.path.abspath(geometry), "geometry_name": geometry,
         "directory": os.path.dirname(os.path.abspath(geometry)),
-        "cl": cl, "airspeed": None if airspeed is None else airspeed * factors["airspeed"],
+        "cl": cl, "airspeed": None if airspeed is None else airspeed * factors["airspeed"], "airspeed_given": airspeed,
         "bank": bank, "mach": mach,
         "density": None if density is None else density * factors["density"],
         "gravity": None if gravity is None else gravity * factors["gravity"],
@@ -120,14 +120,18 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
     }
     # -P: the child must not import modules from the user's current directory (a json.py there)
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    tmp = tempfile.gettempdir()
+    if mass_text is None:
+        with open(mass_path, encoding="utf-8") as f:
+            mass_text = f.read()
+    tmp = os.environ.get("TMPDIR") or "/tmp"
     try:
         # the child's temporary files live here; removed by us, also when we are interrupted (the
         # child is then killed by subprocess.run and cannot clean up)
         with tempfile.TemporaryDirectory(prefix="sdt-optvl-") as private:
             # AVL truncates file names at 256 characters: the mass file goes in by a short name
             short_mass = os.path.join(private, "input.mass")
-            shutil.copyfile(mass_path, short_mass)
+            with open(short_mass, "w", encoding="utf-8") as f:
+                f.write(mass_text)
             process = subprocess.run([sys.executable, "-P", *SESSION],
                                      input=json.dumps({**request, "mass": short_mass, "private": private}).encode(),
                                      capture_output=True, env=env, check=False, cwd=private, timeout=timeout)
@@ -145,6 +149,9 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
         answer = None
     if not isinstance(answer, dict) or not ({"ok", "error"} & set(answer)):
         said = _last_lines(messages)
+        if "No space left on device" in messages:
+            raise InputError([Problem("TMPDIR", "", tmp, "a temporary directory with room for optvl's copy of "
+                                      "AVL's library (about 5 MB): it is full; set TMPDIR")])
         if "failed to map segment" in messages or "cannot open shared object" in messages:
             raise InputError([Problem("TMPDIR", "", tmp, "a temporary directory from which a library can be "
                                       "loaded (optvl copies AVL's library there: not a noexec mount); set TMPDIR"
@@ -157,6 +164,12 @@ def run_avl(geometry: str, mass_path: str, mass: MassData, *, cl: float | None =
             happened = f"AVL stopped (exit status {process.returncode})"
         raise InputError([Problem(geometry, "", Verbatim(happened + (f"; it said: {said}" if said else "")),
                                   "an AVL geometry and mass file AVL can load and trim")])
+    said_open = [" ".join(x.split()) for x in messages.splitlines() if "open error" in x.lower()]
+    if "ok" in answer and said_open:  # AVL goes on without an airfoil it cannot open: a different aircraft
+        raise InputError([Problem(geometry, "", Verbatim("AVL could not open a file the geometry names: "
+                                                         + " / ".join(said_open[:3])),
+                                  "airfoil and body files AVL can open (AVL truncates file names at 256 "
+                                  "characters: use a relative name)")])
     if "error" in answer:
         where, key, value, expected = answer["error"]
         said = _last_lines(messages)
@@ -184,7 +197,7 @@ def referenced_files(geometry: str) -> list[tuple[int, str, str]]:
     """
     folder = os.path.dirname(os.path.abspath(geometry))
     with open(geometry, "rb") as f:
-        lines = f.read().decode("utf-8", errors="replace").splitlines()
+        lines = f.read().decode("utf-8", errors="surrogateescape").splitlines()  # names as the OS has them
     found = []
     expect_file = None
     for number, raw in enumerate(lines, 1):

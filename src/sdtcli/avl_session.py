@@ -111,6 +111,12 @@ def run(request: dict) -> dict:
         solver.set_trim_condition("CL", float(request["cl"]))
     else:
         solver.set_trim_condition("velocity", float(request["airspeed"]))
+    if request.get("cl") is None:  # C1 has turned V into a CL: one no flight has means a V that is absurd
+        cl = float(solver.get_avl_fort_arr("CASE_R", "CONVAL")[0][solver.conval_idx_dict["CL"]])
+        if not (math.isfinite(cl) and 1e-4 <= cl <= 100):
+            raise SessionError("--airspeed", "", f"{request['airspeed_given']:g}",
+                               f"a speed at which the weight needs a lift coefficient between 1e-4 and 100 "
+                               f"(it needs CL = {cl:.3g})")
     if bank < 0:
         conval = solver.get_avl_fort_arr("CASE_R", "CONVAL")
         for which in ("roll rate", "yaw rate"):

@@ -67,7 +67,6 @@ def avl(
     sdt import avl b737.avl --mass b737.mass --cl 0.544 --mach 0.7 --bank 30 | sdt modes -
     """
     import math
-    import os
     import shlex
     import sys
 
@@ -79,10 +78,13 @@ def avl(
     targets = _outputs(listings[0], output=output)
     inputs = [*listings, mass]
     for path in listings:
-        if path.lower().endswith(".avl") and os.path.isfile(path):
+        if path.lower().endswith(".avl"):
             from .avl_geometry import referenced_files
 
-            inputs += [name for _line, _kind, name in referenced_files(path)]  # -o must not replace an airfoil
+            try:  # -o must not replace an airfoil; an unreadable geometry is reported below
+                inputs += [name for _line, _kind, name in referenced_files(path)]
+            except OSError:
+                pass
     try:
         check_distinct(inputs, [targets["output"]])
     except InputError as exc:
@@ -143,8 +145,10 @@ def avl(
                 f.read(1)
         except OSError as exc:
             problems.append(Problem(geometry[0], "", Verbatim(exc.strerror or str(exc)), "a readable file"))
+    mass_text = ""
     try:
-        mass_data = parse_mass(_read(mass), mass)
+        mass_text = _read(mass)
+        mass_data = parse_mass(mass_text, mass)
     except InputError as exc:
         problems.extend(exc.problems)
     if problems:
@@ -153,7 +157,7 @@ def avl(
     if geometry:
         from .avl_geometry import import_geometry, run_avl
 
-        run = run_avl(geometry[0], mass, mass_data, cl=values["cl"], airspeed=values["airspeed"],
+        run = run_avl(geometry[0], mass, mass_data, mass_text=mass_text, cl=values["cl"], airspeed=values["airspeed"],
                       bank=values["bank"] or 0.0, density=values["density"], gravity=values["gravity"],
                       mach=values["mach"], aileron=aileron, elevator=elevator, rudder=rudder,
                       models=("rigid_trim_attitude", "apparent_mass_trim_attitude") if apparent_mass

@@ -180,7 +180,7 @@ def check_distinct(inputs: Sequence[str | os.PathLike], outputs: Sequence[Output
         real = out.real or os.path.realpath(out.path)
         for name in names:
             if _same(real, name):
-                problems.append(out.problem_as(f"a path other than the input aircraft file {_show(name)}"))
+                problems.append(out.problem_as(f"a path other than the input file {_show(name)}"))
         for other in files[:n]:
             other_real = other.real or os.path.realpath(other.path)
             if _same(real, other_real) and not _is_chardev(real):
