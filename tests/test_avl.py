@@ -348,3 +348,17 @@ def test_older_st_control_moments_are_flagged_and_the_sb_wins():
     new = runner.invoke(app, ["import", "avl", str(LISTINGS / "avl352" / "b737.st"),
                               str(LISTINGS / "avl352" / "b737.sb"), "--mass", str(LISTINGS / "b737.mass")])
     assert new.exit_code == 0 and "listing error 4" not in new.stderr  # AVL 3.52 rotates them
+
+
+def test_listing_or_mass_file_from_standard_input():
+    """'-' reads standard input: sdt import avl - --mass m.mass < a.sb, once."""
+    sb = (LISTINGS / "b737.sb").read_text()
+    r = CliRunner().invoke(app, ["import", "avl", "-", "--mass", str(LISTINGS / "b737.mass")], input=sb)
+    assert r.exit_code == 0, r.output
+    assert "Sources: (standard input) (body-axis" in r.output
+    from_file = CliRunner().invoke(app, ["import", "avl", str(LISTINGS / "b737.sb"), "--mass",
+                                         str(LISTINGS / "b737.mass")])
+    body = [line for line in r.output.splitlines() if not line.startswith("#")]
+    assert body == [line for line in from_file.output.splitlines() if not line.startswith("#")]
+    r = CliRunner().invoke(app, ["import", "avl", "-", "--mass", "-"], input=sb)
+    assert r.exit_code == 2 and "standard input given twice" in r.output

@@ -98,6 +98,8 @@ def avl(
                                 "a listing beside a geometry file", "either listings (.st/.sb) or one GEOMETRY.avl"))
     if len(listings) > 2:
         problems.append(Problem(listings[2], "", "a third listing", "one .st and/or one .sb listing"))
+    if [*listings, mass].count("-") > 1:
+        raise InputError([Problem("-", "", "standard input given twice", "one input from standard input ('-')")])
     values: dict[str, float | None] = {}
     for name, text in (("airspeed", airspeed), ("density", density), ("gravity", gravity), ("bank", bank),
                        ("cl", cl), ("mach", mach)):
@@ -136,7 +138,7 @@ def avl(
     if not geometry:
         for path in listings:
             try:
-                parsed.append(parse_listing(_read(path), path))
+                parsed.append(parse_listing(_read(path), _name(path)))
             except InputError as exc:
                 problems.extend(exc.problems)
     else:
@@ -148,7 +150,7 @@ def avl(
     mass_text = ""
     try:
         mass_text = _read(mass)
-        mass_data = parse_mass(mass_text, mass)
+        mass_data = parse_mass(mass_text, _name(mass))
     except InputError as exc:
         problems.extend(exc.problems)
     if problems:
@@ -175,11 +177,19 @@ def avl(
     _emit(dumps_aircraft(result.document, result.header), targets["output"])
 
 
+def _name(path: str) -> str:
+    return "(standard input)" if path == "-" else path
+
+
 def _read(path: str) -> str:
     """The text of an input file, or an InputError naming it (missing, unreadable, not text)."""
     from .errors import InputError, Problem, Verbatim
 
     try:
+        if path == "-":  # standard input: sdt import avl - --mass m.mass < a.sb
+            import sys
+
+            return sys.stdin.buffer.read().decode("utf-8")
         with open(path, encoding="utf-8") as f:
             return f.read()
     except OSError as exc:
