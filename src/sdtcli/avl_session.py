@@ -26,7 +26,8 @@ import os
 import sys
 import tempfile
 
-ROWS = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
+from .avl import ROWS  # CX, CY, CZ, Cl, Cm, Cn: the .sb listing's rows, the same names here
+
 _CONTROL_ARRAYS = ("CXTOT_D_BA", "CYTOT_D_BA", "CZTOT_D_BA", "CRTOT_D_BA", "CMTOT_D_BA", "CNTOT_D_BA")
 TRIM_TOLERANCE = 1e-6  # AVL's own Newton tolerance is 2e-5 on the residual; we ask 1e-10 and check this
 
